@@ -58,6 +58,9 @@ def choose_variant(variant: str | None = None) -> str:
                            "install the NVIDIA driver or choose llvm_ad_rgb")
     mi.set_variant(requested)
     _log_to_stderr(mi)
+    from scatterlab.render.integrators import register
+
+    register(mi)
     _chosen = requested
     return requested
 
@@ -83,3 +86,17 @@ def mitsuba(variant: str | None = None) -> ModuleType:
     import mitsuba as mi
 
     return mi
+
+
+def render(scene, *, spp: int, seed: int):
+    """``mi.render``, re-raising a ScatterLabError from a plugin (Mitsuba wraps it) as itself."""
+    mi = mitsuba()
+    try:
+        return mi.render(scene, spp=spp, seed=seed)
+    except RuntimeError as exc:
+        cause = exc.__cause__ or exc.__context__
+        while cause is not None and not isinstance(cause, ScatterLabError):
+            cause = cause.__cause__ or cause.__context__
+        if cause is None:
+            raise
+        raise cause from None

@@ -69,10 +69,9 @@ class ProgressiveRenderer:
         return self._accumulate(self._render())
 
     def _render(self) -> np.ndarray:
-        from scatterlab.render.backend import mitsuba
+        from scatterlab.render.backend import render
 
-        mi = mitsuba()
-        return np.asarray(mi.render(self.scene, spp=self.spp_per_pass, seed=self.seed + self.passes), dtype=np.float32)
+        return np.asarray(render(self.scene, spp=self.spp_per_pass, seed=self.seed + self.passes), dtype=np.float32)
 
     def _accumulate(self, image: np.ndarray) -> np.ndarray:
         self.passes += 1

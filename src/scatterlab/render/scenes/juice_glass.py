@@ -262,8 +262,11 @@ def scene_dict(description: JuiceGlassScene, optics: SceneOptics, *, width: int,
                integrator: str = "volpathmis", max_depth: int = 256, variant: str | None = None) -> dict:
     """The Mitsuba scene dictionary (meshes and media already instantiated)."""
     from scatterlab.render.backend import mitsuba
+    from scatterlab.render.integrators import INTEGRATORS
     from scatterlab.render.shapes import mitsuba_mesh
 
+    if integrator not in INTEGRATORS:
+        raise ScatterLabError(f"unknown integrator {integrator!r}; choose one of {', '.join(INTEGRATORS)}")
     mi = mitsuba(variant)
     T = mi.ScalarTransform4f
     glass_medium = _medium(mi, np.zeros(3), np.asarray(optics.glass_sigma_a_per_m), 0.0)

@@ -1,0 +1,296 @@
+"""``volpath_mnee``: a volumetric path tracer with next-event estimation through refraction chains.
+
+Stock volumetric path tracers cannot light a medium vertex behind glass by next-event
+estimation: the shadow ray stops at the smooth dielectric, so the juice in a glass is lit
+only by paths that happen to hit the light. This integrator connects every medium
+vertex and every rough surface vertex to the emitters *through* up to
+``max_interfaces`` smooth dielectric or null interfaces (the juice/air surface, the
+juice/glass/air wall, the floor seen through the glass): it samples a point y on an area
+emitter as usual, then solves for the refracted chain x₀ → y with Newton's method
+(:mod:`scatterlab.render.integrators.chains`, the shooting form of manifold next-event
+estimation, Hanika et al. 2015), with Fresnel transmittance, the 1/η² radiance factors
+and the homogeneous media's transmittance on the way.
+
+**Unbiased MIS.** Each light path ending in a refraction chain can come from two
+strategies: path sampling (phase function / BSDF, free flights, lobe choices) and chain
+NEE. Both are weighted by the balance heuristic with densities in solid angle at x₀:
+p_path = p_dir(ω₀) · Π P(no scattering) · Π P(refraction lobe), and
+p_nee = p_A(y) · |det ∂y/∂ω₀| · 1[solver(x₀, y) finds this chain]. The indicator is
+evaluated exactly — the solver is deterministic given (x₀, y), and a path-sampled chain
+that reaches an emitter re-runs it — so Newton failures, missed solutions and multiple
+chains only cost variance, never bias. The MIS denominator p_nee + p_path also keeps
+near-caustic connections (|det| → 0) bounded.
+
+Free-flight distances are sampled from the scattering coefficient of one colour channel
+chosen per path, with absorption as a weight, and the path is weighted by the mean of
+all channels' path densities (hero-channel spectral MIS, Miller et al. 2019 §5): a clear
+absorbing glass never terminates a path and chromatic media do not blow up the
+variance of their clearest channel.
+
+Limits: homogeneous media only (checked when the scene is first rendered); chains
+through area emitters on rectangles, disks and meshes (whose positions are sampled by
+area); point, directional and environment emitters get ordinary NEE, through null
+interfaces only; the sensor must be outside any medium; RGB variants.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import drjit as dr
+import mitsuba as mi
+
+from scatterlab.errors import ScatterLabError
+from scatterlab.render.integrators.chains import (escape_probability, landing_jacobian, medium_coefficients,
+                                                   chain_event, direction_differential, normal_differential, seed_direction,
+                                                   solve_chain, transfer)
+
+#: Two directions closer than this (1 − cos) are the same chain (≈ 1.4 mrad).
+SAME_DIRECTION = 1e-6
+
+
+def _channel(spectrum: Any, index: Any) -> Any:
+    value = mi.Float(spectrum[0])
+    value[index == 1] = spectrum[1]
+    value[index == 2] = spectrum[2]
+    return value
+
+
+#: Chain NEE from a vertex runs with probability min(1, ĉ / this), where ĉ estimates its
+#: contribution from the straight line to the sampled emitter point: 4π × the phase
+#: function's density along it (1 for surfaces) × the transmittance of the vertex's medium
+#: up to the first surface on it, in the medium's clearest channel. Russian roulette on
+#: vertices deep in a medium or facing away from the light, decided before any chain is
+#: traced; the MIS weights include the probability, so it stays unbiased.
+NEE_CONTRIBUTION_THRESHOLD = 1.0
+
+
+def _nee_probability(scene: Any, phase_ctx: Any, medium: Any, ref: Any, wi: Any, at_medium_vertex: Any,
+                     target: Any, active: Any, threshold: float) -> Any:
+    """Probability of attempting chain NEE from ``ref`` towards ``target`` (deterministic in both)."""
+    direction = dr.normalize(target - ref.p)
+    depth = scene.ray_intersect_preliminary(ref.spawn_ray(direction), False, active).t
+    in_medium = active & (medium != None)  # noqa: E711 - Dr.Jit pointer comparison
+    _, sigma_t = medium_coefficients(medium, ref.p, in_medium)
+    mei = dr.zeros(mi.MediumInteraction3f)
+    mei.p, mei.wi, mei.sh_frame, mei.medium = ref.p, wi, mi.Frame3f(wi), medium
+    _, phase_pdf = medium.phase_function().eval_pdf(phase_ctx, mei, direction, in_medium & at_medium_vertex)
+    estimate = (dr.exp(-dr.min(sigma_t) * dr.minimum(depth, 1e30))
+                * dr.select(at_medium_vertex, 4.0 * dr.pi * phase_pdf, 1.0))
+    return dr.minimum(1.0, estimate / threshold)
+
+
+def _area_density(scene: Any, ref: Any, si: Any, active: Any) -> Any:
+    """p_A(y): density per unit emitter area of NEE choosing the point ``si`` from ``ref``."""
+    ds = mi.DirectionSample3f(scene, si, ref)
+    solid_angle = scene.pdf_emitter_direction(ref, ds, active)
+    return solid_angle * dr.abs(dr.dot(ds.d, ds.n)) / dr.square(ds.dist)
+
+
+class VolpathMNEE(mi.SamplingIntegrator):
+    """Volumetric path tracing with manifold next-event estimation through smooth interfaces."""
+
+    def __init__(self, props: Any) -> None:
+        super().__init__(props)
+        self.max_depth = int(props.get("max_depth", 256))
+        self.rr_depth = int(props.get("rr_depth", 5))
+        self.max_interfaces = int(props.get("max_interfaces", 4))
+        self.newton_iterations = int(props.get("newton_iterations", 8))
+        self.threshold = float(props.get("nee_threshold", NEE_CONTRIBUTION_THRESHOLD))
+        if (self.max_depth < 1 or self.rr_depth < 1 or not 0 <= self.max_interfaces <= 16
+                or self.newton_iterations < 0 or not self.threshold > 0):
+            raise ScatterLabError("volpath_mnee: max_depth and rr_depth must be ≥ 1, max_interfaces in [0, 16], "
+                                  "newton_iterations ≥ 0 and nee_threshold > 0")
+        self._checked: set[int] = set()
+
+    def _check_scene(self, scene: Any) -> None:
+        if id(scene) in self._checked:
+            return
+        for shape in scene.shapes():
+            for medium in (shape.interior_medium(), shape.exterior_medium()):
+                if medium is not None and not medium.is_homogeneous():
+                    raise ScatterLabError(f"volpath_mnee supports homogeneous media only; shape {shape.id()!r} "
+                                          "bounds a heterogeneous medium (use volpathmis)")
+        self._checked.add(id(scene))
+
+    @dr.syntax
+    def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> tuple:
+        self._check_scene(scene)
+        ray = mi.Ray3f(ray)
+        active = mi.Bool(active)
+        L = mi.Spectrum(0.0)
+        # Throughput over the hero channel's path density, and every channel's density over it:
+        # the path's weight is throughput / mean(density) = hero / mean(ratios).
+        hero = mi.Spectrum(1.0)
+        ratios = mi.Spectrum(1.0)
+        channel = mi.UInt32(dr.minimum(dr.floor(sampler.next_1d(active) * 3.0), 2.0))
+        eta_product = mi.Float(1.0)
+        depth = mi.UInt32(0)
+        medium = dr.zeros(mi.MediumPtr) if medium is None else mi.MediumPtr(medium)
+        # The refraction chain the path is on since its last rough vertex x₀ (for MIS).
+        chain = mi.Bool(False)
+        x0 = dr.zeros(mi.Interaction3f)
+        x0_wi = mi.Vector3f(0.0)
+        x0_in_medium = mi.Bool(False)
+        w0 = mi.Vector3f(0.0)
+        medium0 = dr.zeros(mi.MediumPtr)
+        p_path = mi.Float(1.0)
+        dPa, dDa, dPb, dDb = mi.Vector3f(0), mi.Vector3f(0), mi.Vector3f(0), mi.Vector3f(0)
+        bent = mi.Bool(False)
+        crossed = mi.UInt32(0)
+        ctx = mi.BSDFContext()
+        phase_ctx = mi.PhaseFunctionContext(sampler)
+
+        while active:
+            si = scene.ray_intersect(ray, mi.RayFlags.All | mi.RayFlags.dNSdUV, False, active)
+
+            # ---- free flight: distances from the hero channel's σs, absorption as a weight
+            in_medium = active & (medium != None)  # noqa: E711 - Dr.Jit pointer comparison
+            sigma_s, sigma_t = medium_coefficients(medium, ray.o, in_medium)
+            sigma_hero = _channel(sigma_s, channel)
+            u = sampler.next_1d(in_medium)
+            t_scatter = dr.select(sigma_hero > 0, -dr.log(dr.maximum(1.0 - u, 1e-30)) / sigma_hero, dr.inf)
+            scatter = in_medium & (t_scatter < si.t)
+            t = dr.select(scatter, t_scatter, dr.minimum(si.t, 1e30))
+            densities = dr.exp(-sigma_s * t) * dr.select(scatter, sigma_s, 1.0)
+            density_hero = _channel(densities, channel)
+            hero[in_medium] = hero * dr.exp(-sigma_t * t) * dr.select(scatter, sigma_s, 1.0) / density_hero
+            ratios[in_medium] = ratios * densities / density_hero
+            p_path[in_medium & ~scatter] = p_path * escape_probability(sigma_s, t)
+            beta = hero / dr.mean(ratios)
+            moved = active & ~scatter & chain & si.is_valid()
+            dPa[moved] = transfer(dPa, dDa, ray.d, si.t, si.n)
+            dPb[moved] = transfer(dPb, dDb, ray.d, si.t, si.n)
+
+            mei = dr.zeros(mi.MediumInteraction3f)
+            mei.t = t
+            mei.p = ray(t)
+            mei.wi = -ray.d
+            mei.sh_frame = mi.Frame3f(mei.wi)
+            mei.time = ray.time
+            mei.wavelengths = ray.wavelengths
+            mei.medium = medium
+            mei.sigma_s, mei.sigma_t = sigma_s, sigma_t
+
+            surface = active & ~scatter
+            # ---- emission reached by path sampling (weighted against chain NEE from x₀)
+            emitter = si.emitter(scene)
+            emitting = surface & (emitter != None)  # noqa: E711
+            emitted = emitter.eval(si, emitting)
+            area_hit = emitting & si.is_valid()
+            p_area = _area_density(scene, x0, si, area_hit & chain)
+            check = area_hit & chain & (p_area > 0)
+            attempted = _nee_probability(scene, phase_ctx, medium0, x0, x0_wi, x0_in_medium, si.p, check,
+                                         self.threshold)
+            seed = seed_direction(scene, x0, si.p, si.n, self.max_interfaces, check)
+            verify = solve_chain(scene, x0, seed, si.p, si.n, emitter, medium0, mi.Bool(True), mi.Float(dr.inf),
+                                 self.max_interfaces, self.newton_iterations, check)
+            same = check & verify.found & (dr.dot(verify.direction, w0) > 1.0 - SAME_DIRECTION)
+            p_nee = dr.select(same, attempted * p_area * landing_jacobian(dPa, dPb, si.n), 0.0)
+            environment_hit = emitting & ~si.is_valid() & chain & ~bent
+            ds_env = mi.DirectionSample3f(scene, si, x0)
+            p_nee[environment_hit] = scene.pdf_emitter_direction(x0, ds_env, environment_hit)
+            weight = dr.select(chain, p_path / (p_path + p_nee), 1.0)
+            L[emitting] = L + beta * emitted * dr.select(dr.isfinite(weight), weight, 0.0)
+
+            surface &= si.is_valid()
+            bsdf = si.bsdf(ray)
+            rough = surface & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+
+            # ---- next-event estimation through refraction chains, from medium and rough vertices
+            vertex = (scatter & (depth + 1 < self.max_depth)) | (rough & (depth + 1 < self.max_depth))
+            ref = dr.zeros(mi.Interaction3f)
+            ref[scatter] = mei
+            ref[rough] = si
+            ds, emitter_weight = scene.sample_emitter_direction(ref, sampler.next_2d(vertex), False, vertex)
+            vertex &= ds.pdf > 0
+            to_surface = mi.has_flag(ds.emitter.flags(), mi.EmitterFlags.Surface) & ~ds.delta
+            vertex_medium = mi.MediumPtr(medium)
+            vertex_medium[rough & si.is_medium_transition()] = si.target_medium(ds.d)
+            attempted = dr.select(to_surface, _nee_probability(scene, phase_ctx, vertex_medium, ref, mei.wi, scatter,
+                                                               ds.p, vertex, self.threshold), 1.0)
+            vertex &= sampler.next_1d(vertex) < attempted
+            seed = seed_direction(scene, ref, ds.p, ds.n, self.max_interfaces, vertex & to_surface)
+            solution = solve_chain(scene, ref, dr.select(to_surface, seed, ds.d), ds.p, ds.n, ds.emitter,
+                                   vertex_medium, to_surface, ds.dist * (1 - 1e-4), self.max_interfaces,
+                                   self.newton_iterations, vertex)
+            omega = solution.direction
+            phase = mei.medium.phase_function()
+            phase_value, phase_pdf = phase.eval_pdf(phase_ctx, mei, omega, vertex & scatter)
+            bsdf_value, bsdf_pdf = bsdf.eval_pdf(ctx, si, si.to_local(omega), vertex & rough)
+            f = dr.select(scatter, mi.Spectrum(phase_value), bsdf_value)
+            p_dir = dr.select(scatter, phase_pdf, bsdf_pdf)
+            same_side = scatter | (dr.dot(omega, si.n) * dr.dot(ds.d, si.n) > 0)
+            connected = vertex & solution.found & same_side
+            lands = solution.chain
+            p_light = _area_density(scene, ref, lands.end, connected & to_surface) * landing_jacobian(
+                lands.dPa, lands.dPb, lands.end.n)
+            surface_light = lands.end.emitter(scene).eval(lands.end, connected & to_surface)
+            p_sampled = p_dir * lands.sampling
+            through_chain = f * lands.transmittance * surface_light / (attempted * p_light + p_sampled)
+            direct_weight = dr.select(ds.delta, 1.0, ds.pdf / (ds.pdf + p_sampled))
+            direct = f * lands.transmittance * emitter_weight * direct_weight
+            contribution = beta * dr.select(to_surface, through_chain, direct)
+            L[connected] = L + dr.select(dr.all(dr.isfinite(contribution)), contribution, 0.0)
+
+            # ---- phase-function sampling
+            phase_sample, phase_weight, sampled_phase_pdf = phase.sample(
+                phase_ctx, mei, sampler.next_1d(scatter), sampler.next_2d(scatter), scatter)
+            scatter &= sampled_phase_pdf > 0
+            hero[scatter] = hero * phase_weight
+            depth[scatter] = depth + 1
+
+            # ---- BSDF sampling
+            bs, bsdf_weight = bsdf.sample(ctx, si, sampler.next_1d(surface), sampler.next_2d(surface), surface)
+            surface &= bs.pdf > 0
+            out = si.to_world(bs.wo)
+            hero[surface] = hero * bsdf_weight
+            eta_product[surface] = eta_product * bs.eta
+            is_null = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Null)
+            depth[surface & ~is_null] = depth + 1
+
+            # ---- chain bookkeeping: continue through smooth refraction, restart at rough vertices
+            in_chain, reflects = chain_event(bs)
+            continues = surface & chain & ~rough & (crossed < self.max_interfaces) & in_chain
+            normal = si.sh_frame.n
+            eta = dr.rcp(bs.eta)
+            dDa[continues] = direction_differential(ray.d, out, normal, dDa, normal_differential(si, dPa), eta, reflects)
+            dDb[continues] = direction_differential(ray.d, out, normal, dDb, normal_differential(si, dPb), eta, reflects)
+            p_path[continues] = p_path * bs.pdf
+            bent |= continues & ~is_null
+            crossed[continues] = crossed + 1
+            chain &= ~surface | continues
+            starts_surface = rough & surface & mi.has_flag(bs.sampled_type, mi.BSDFFlags.Smooth)
+            starts = scatter | starts_surface
+            new_direction = dr.select(scatter, phase_sample, out)
+            chain |= starts
+            x0[starts] = ref
+            x0_wi[starts] = mei.wi
+            x0_in_medium[starts] = scatter
+            w0[starts] = new_direction
+            p_path[starts] = dr.select(scatter, sampled_phase_pdf, bs.pdf)
+            e1, e2 = mi.coordinate_system(new_direction)
+            dPa[starts] = mi.Vector3f(0)
+            dPb[starts] = mi.Vector3f(0)
+            dDa[starts] = e1
+            dDb[starts] = e2
+            bent[starts] = False
+            crossed[starts] = 0
+
+            # ---- next ray, medium, termination
+            next_ray = dr.select(scatter, mei.spawn_ray(phase_sample), si.spawn_ray(out))
+            ray[scatter | surface] = next_ray
+            medium[surface & si.is_medium_transition()] = si.target_medium(out)
+            medium0[starts] = medium
+            beta = hero / dr.mean(ratios)
+            active &= (scatter | surface) & (depth < self.max_depth) & dr.any(beta != 0.0) & dr.all(dr.isfinite(beta))
+            survive = dr.minimum(dr.max(beta) * dr.square(eta_product), 0.95)
+            roulette = active & (depth > self.rr_depth)
+            active &= ~roulette | (sampler.next_1d(roulette) < survive)
+            hero[roulette] = hero / survive
+
+        return L, mi.Bool(True), []
+
+    def to_string(self) -> str:
+        return (f"VolpathMNEE[max_depth={self.max_depth}, max_interfaces={self.max_interfaces}, "
+                f"newton_iterations={self.newton_iterations}]")
