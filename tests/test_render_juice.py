@@ -8,6 +8,7 @@ from scatterlab import ScatterLabError
 from scatterlab.render.backend import choose_variant, mitsuba
 from scatterlab.render.progressive import ProgressiveRenderer
 from scatterlab.render.scenes.juice_glass import (
+    CHECKER_DARK_ALBEDO,
     JuiceGlassScene,
     StudioSpec,
     liquid_mask,
@@ -112,23 +113,32 @@ def test_index_matched_clear_glass_shows_the_studio_unchanged(mi, mask):
     assert np.all(np.abs(ma - mb) < 4 * np.hypot(ea, eb)), (ma, mb, ea, eb)
 
 
-def _signal_variance(scene, mask, spp):
-    """Spatial variance of the noise-free image over the mask: covariance of two independent renders."""
+def _pattern_variance(checker, plain, mask, spp):
+    """Spatial variance of what the backdrop's pattern adds to the image over the mask.
+
+    checker − plain rendered with the same seed cancels most of the noise and all of the
+    juice's own shading (common random numbers); the covariance of two such differences
+    with independent seeds is an unbiased estimate of the pattern's variance.
+    """
     from scatterlab.render.backend import mitsuba
 
     mi = mitsuba()
-    a = np.asarray(mi.render(scene, spp=spp, seed=1))[mask].mean(axis=1)
-    b = np.asarray(mi.render(scene, spp=spp, seed=2))[mask].mean(axis=1)
+    a, b = ((np.asarray(mi.render(checker, spp=spp, seed=seed)) - np.asarray(mi.render(plain, spp=spp, seed=seed)))
+            [mask].mean(axis=1) for seed in (1, 2))
     return float(np.mean((a - a.mean()) * (b - b.mean())))
 
 
 def test_more_particles_blur_the_backdrop_seen_through_the_juice(mi, mask):
-    checker = JuiceGlassScene(studio=StudioSpec(backdrop_pattern="checkerboard", checker_size_m=0.005))
-    scene = load_scene(checker.with_juice(concentration_g_per_l=0.0), width=WIDTH, height=HEIGHT)
+    # 2 cm squares (resolved at this image size) against a plain backdrop of the same mean albedo
+    checker = JuiceGlassScene(studio=StudioSpec(backdrop_pattern="checkerboard", checker_size_m=0.02))
+    plain = JuiceGlassScene(studio=StudioSpec(backdrop_albedo=(checker.studio.backdrop_albedo + CHECKER_DARK_ALBEDO) / 2))
+    scenes = [load_scene(description.with_juice(concentration_g_per_l=0.0), width=WIDTH, height=HEIGHT)
+              for description in (checker, plain)]
     contrast = []
     for concentration in (0.0, 0.5, 3.0):
-        update_juice(scene, scene_optics(checker.with_juice(concentration_g_per_l=concentration)).juice)
-        contrast.append(_signal_variance(scene, mask, spp=64))
+        for scene in scenes:
+            update_juice(scene, scene_optics(checker.with_juice(concentration_g_per_l=concentration)).juice)
+        contrast.append(_pattern_variance(*scenes, mask, spp=64))
     assert contrast[0] > contrast[1] > contrast[2], contrast
     assert contrast[2] < 0.25 * contrast[0]  # a cloudy juice hides the pattern
 

@@ -47,7 +47,7 @@ def test_the_solver_finds_the_snell_path_through_a_flat_interface(mi):
     refracts where Snell's law puts the crossing (found independently by root finding)."""
     import drjit as dr
 
-    from scatterlab.render.integrators.chains import seed_direction, solve_chain
+    from scatterlab.render.integrators.chains import RELATIVE_TOLERANCE, seed_direction, solve_chain
 
     eta = 1.5
     scene = _slab_scene(mi, eta)
@@ -65,6 +65,8 @@ def test_the_solver_finds_the_snell_path_through_a_flat_interface(mi):
     assert np.asarray(solution.found).all()
     direction = np.asarray(solution.direction).T
     crossing = x0 + direction * (-x0[:, 2:3] / direction[:, 2:3])  # where the solved chain meets z = 0
+    # Newton stops within RELATIVE_TOLERANCE·|y − x₀| of y; the crossing moves less than the landing point
+    tolerance = RELATIVE_TOLERANCE * np.linalg.norm(y - x0, axis=1)
 
     for k in range(n):
         horizontal = y[k, :2] - x0[k, :2]
@@ -73,9 +75,9 @@ def test_the_solver_finds_the_snell_path_through_a_flat_interface(mi):
         s = brentq(lambda s: eta * s / np.hypot(s, depth) - (distance - s) / np.hypot(distance - s, height),
                    0.0, distance)
         expected = x0[k, :2] + s * horizontal / distance
-        assert np.allclose(crossing[k, :2], expected, atol=2e-4), k
+        assert np.linalg.norm(crossing[k, :2] - expected) < tolerance[k], k
     landed = np.asarray(solution.chain.end.p).T
-    assert np.allclose(landed, y, atol=1e-4 * 1.5)
+    assert (np.linalg.norm(landed - y, axis=1) < tolerance).all()
 
 
 def test_chain_jacobian_matches_finite_differences_through_the_curved_glass(mi):

@@ -7,8 +7,7 @@ import json
 import sys
 
 from scatterlab.cli._arguments import integer, number, number_list, positive_int
-
-INTEGRATORS = ("volpathmis", "volpath")
+from scatterlab.render.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
 
 
 def register(groups: argparse._SubParsersAction) -> None:
@@ -57,8 +56,9 @@ def _add_juice_flags(parser: argparse.ArgumentParser, *, lists: bool) -> None:
                         help="stop after about S seconds (per cell for the grid)")
     parser.add_argument("--seed", type=integer(0), default=0, metavar="K", help="first random seed (default 0)")
     parser.add_argument("--spp-per-pass", type=positive_int, default=4, metavar="N", help="samples per progressive pass")
-    parser.add_argument("--integrator", choices=INTEGRATORS, default="volpathmis",
-                        help="Mitsuba integrator (default volpathmis: spectral MIS for the chromatic juice)")
+    parser.add_argument("--integrator", choices=INTEGRATORS, default=DEFAULT_INTEGRATOR,
+                        help=f"integrator (default {DEFAULT_INTEGRATOR}: next-event estimation through the glass; "
+                             "volpathmis/volpath: Mitsuba's stock volumetric path tracers)")
     parser.add_argument("--max-depth", type=positive_int, default=256, metavar="N", help="longest path (default 256)")
     parser.add_argument("--variant", choices=("cuda_ad_rgb", "llvm_ad_rgb"), help="Mitsuba variant (default: CUDA if present)")
     parser.add_argument("--overwrite", action="store_true", help="replace existing output files")

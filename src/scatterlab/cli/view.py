@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from scatterlab.cli._arguments import integer
+from scatterlab.render.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
 
 
 def register(groups: argparse._SubParsersAction) -> None:
@@ -17,6 +18,8 @@ def register(groups: argparse._SubParsersAction) -> None:
     parser.add_argument("--width", type=integer(16, 4096), default=400)
     parser.add_argument("--height", type=integer(12, 4096), default=300)
     parser.add_argument("--variant", choices=("cuda_ad_rgb", "llvm_ad_rgb"))
+    parser.add_argument("--integrator", choices=INTEGRATORS, default=DEFAULT_INTEGRATOR,
+                        help=f"integrator (default {DEFAULT_INTEGRATOR})")
     parser.set_defaults(run=run_view)
 
 
@@ -26,5 +29,6 @@ def run_view(args: argparse.Namespace) -> int:
     from scatterlab.viewer.server import serve
 
     scene = JuiceGlassScene() if args.scene == "juice" else load_json(JuiceGlassScene, args.scene)
-    serve(scene, host=args.host, port=args.port, width=args.width, height=args.height, variant=args.variant)
+    serve(scene, host=args.host, port=args.port, width=args.width, height=args.height, variant=args.variant,
+          integrator=args.integrator)
     return 0

@@ -9,6 +9,7 @@ from typing import Sequence
 
 import numpy as np
 
+from scatterlab.render.integrators import DEFAULT_INTEGRATOR
 from scatterlab.render.io import to_srgb8
 from scatterlab.render.progressive import ProgressiveRenderer
 from scatterlab.render.scenes.juice_glass import JuiceGlassScene, load_scene, scene_optics, update_juice
@@ -17,7 +18,7 @@ from scatterlab.render.scenes.juice_glass import JuiceGlassScene, load_scene, sc
 def render_juice_grid(description: JuiceGlassScene, concentrations: Sequence[float], storage_days: Sequence[float],
                       out: str | os.PathLike, *, width: int = 160, height: int = 120, spp: int = 64,
                       time_limit_s: float | None = None, spp_per_pass: int = 4, seed: int = 0,
-                      integrator: str = "volpathmis", max_depth: int = 256, variant: str | None = None,
+                      integrator: str = DEFAULT_INTEGRATOR, max_depth: int = 256, variant: str | None = None,
                       progress: bool = True, overwrite: bool = False) -> tuple[Path, list[dict]]:
     """Render every (storage period, concentration) cell and save the sheet to ``out`` (PNG).
 

@@ -44,10 +44,11 @@ class Viewer:
     """One render worker shared by every page connected to this server."""
 
     def __init__(self, scene: JuiceGlassScene, *, width: int, height: int, token: str | None = None,
-                 variant: str | None = None) -> None:
+                 variant: str | None = None, integrator: str | None = None) -> None:
         self.scene, self.width, self.height, self.token = scene, width, height, token
         self.state = ViewState.from_scene(scene)
-        self.process, self.commands, self.frames = worker.start(to_dict(scene), width, height, variant=variant)
+        self.process, self.commands, self.frames = worker.start(to_dict(scene), width, height, variant=variant,
+                                                                 integrator=integrator)
         self.sockets: set[web.WebSocketResponse] = set()
         self.photo: np.ndarray | None = None
         self.last_frame: tuple[dict, bytes] | None = None
@@ -259,10 +260,10 @@ class Viewer:
 
 
 def serve(scene: JuiceGlassScene, *, host: str = "127.0.0.1", port: int = 8000, width: int = 400, height: int = 300,
-          variant: str | None = None) -> None:
+          variant: str | None = None, integrator: str | None = None) -> None:
     """Run the viewer until Ctrl-C; beyond loopback a random token protects it."""
     token = None if host in LOOPBACK else secrets.token_urlsafe(16)
-    viewer = Viewer(scene, width=width, height=height, token=token, variant=variant)
+    viewer = Viewer(scene, width=width, height=height, token=token, variant=variant, integrator=integrator)
     url = f"http://{'[' + host + ']' if ':' in host else host}:{port}/" + (f"?token={token}" if token else "")
     print(f"ScatterLab viewer at {url}  (Ctrl-C to stop)", file=sys.stderr, flush=True)
     try:

@@ -25,12 +25,13 @@ def passes_for(width: int, height: int) -> int:
 
 
 def start(scene: dict, width: int, height: int, *, variant: str | None = None, preview_factor: int = 4,
-          spp_per_pass: int | None = None) -> tuple[Any, Any, Any]:
+          spp_per_pass: int | None = None, integrator: str | None = None) -> tuple[Any, Any, Any]:
     """Spawn the worker; returns (process, commands queue, frames queue)."""
     context = mp.get_context("spawn")
     commands, frames = context.Queue(), context.Queue(maxsize=3)
     process = context.Process(target=run, args=(commands, frames, scene, width, height, variant, preview_factor,
-                                                 spp_per_pass), daemon=True, name="scatterlab-render-worker")
+                                                 spp_per_pass, integrator),
+                              daemon=True, name="scatterlab-render-worker")
     process.start()
     return process, commands, frames
 
@@ -54,7 +55,7 @@ def _put(frames, item) -> None:
 
 
 def run(commands, frames, scene: dict, width: int, height: int, variant: str | None, preview_factor: int,
-        spp_per_pass: int | None) -> None:
+        spp_per_pass: int | None, integrator: str | None = None) -> None:
     from scatterlab.render.progressive import ProgressiveRenderer
     from scatterlab.render.scenes.description import from_dict
     from scatterlab.render.scenes.juice_glass import (
@@ -71,7 +72,8 @@ def run(commands, frames, scene: dict, width: int, height: int, variant: str | N
     try:
         base = from_dict(JuiceGlassScene, scene)
         state = ViewState.from_scene(base)
-        scenes = {k: load_scene(base, width=w, height=h, variant=variant) for k, (w, h) in sizes.items()}
+        chosen = {"integrator": integrator} if integrator else {}
+        scenes = {k: load_scene(base, width=w, height=h, variant=variant, **chosen) for k, (w, h) in sizes.items()}
     except Exception as exc:  # noqa: BLE001 - report to the server, which reports to the page
         frames.put(("error", f"the render worker could not start: {exc}"))
         return

@@ -32,7 +32,7 @@ import mitsuba as mi
 REFRACT_SAMPLE = 0.99999994
 
 #: Newton stops when the landing point is this close to the target, relative to |y − x₀|.
-RELATIVE_TOLERANCE = 1e-4
+RELATIVE_TOLERANCE = 1e-3
 
 #: Largest Newton step on the unit sphere (radians): keeps the iteration in one basin.
 MAX_STEP = 0.25

@@ -46,7 +46,7 @@ from scatterlab.render.integrators.chains import (escape_probability, landing_ja
                                                    solve_chain, transfer)
 
 #: Two directions closer than this (1 − cos) are the same chain (≈ 1.4 mrad).
-SAME_DIRECTION = 1e-6
+SAME_DIRECTION = 1e-5
 
 
 def _channel(spectrum: Any, index: Any) -> Any:
@@ -93,13 +93,14 @@ class VolpathMNEE(mi.SamplingIntegrator):
     def __init__(self, props: Any) -> None:
         super().__init__(props)
         self.max_depth = int(props.get("max_depth", 256))
+        self.max_depth = 2**31 - 1 if self.max_depth == -1 else self.max_depth  # Mitsuba's "no limit"
         self.rr_depth = int(props.get("rr_depth", 5))
         self.max_interfaces = int(props.get("max_interfaces", 4))
-        self.newton_iterations = int(props.get("newton_iterations", 8))
+        self.newton_iterations = int(props.get("newton_iterations", 5))
         self.threshold = float(props.get("nee_threshold", NEE_CONTRIBUTION_THRESHOLD))
         if (self.max_depth < 1 or self.rr_depth < 1 or not 0 <= self.max_interfaces <= 16
                 or self.newton_iterations < 0 or not self.threshold > 0):
-            raise ScatterLabError("volpath_mnee: max_depth and rr_depth must be ≥ 1, max_interfaces in [0, 16], "
+            raise ScatterLabError("volpath_mnee: max_depth must be ≥ 1 (or −1: no limit), rr_depth ≥ 1, max_interfaces in [0, 16], "
                                   "newton_iterations ≥ 0 and nee_threshold > 0")
         self._checked: set[int] = set()
 

@@ -30,9 +30,13 @@ from scatterlab.errors import ScatterLabError
 from scatterlab.geometry import TriangleMesh, revolve
 from scatterlab.materials.apple_juice import apple_juice_optics
 from scatterlab.optics import CROWN_GLASS_SIGMA_A_PER_M, RGBOptics, nk5_index
+from scatterlab.render.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
 
 #: Gap between the glass base and the tabletop, so the two never coincide.
 TABLE_GAP_M = 2e-4
+
+#: Albedo of the checkerboard backdrop's dark squares (the light ones have the backdrop albedo).
+CHECKER_DARK_ALBEDO = 0.05
 
 
 @dataclass(frozen=True)
@@ -259,10 +263,9 @@ def _sensor_dict(camera: CameraSpec, width: int, height: int) -> dict:
 
 
 def scene_dict(description: JuiceGlassScene, optics: SceneOptics, *, width: int, height: int,
-               integrator: str = "volpathmis", max_depth: int = 256, variant: str | None = None) -> dict:
+               integrator: str = DEFAULT_INTEGRATOR, max_depth: int = 256, variant: str | None = None) -> dict:
     """The Mitsuba scene dictionary (meshes and media already instantiated)."""
     from scatterlab.render.backend import mitsuba
-    from scatterlab.render.integrators import INTEGRATORS
     from scatterlab.render.shapes import mitsuba_mesh
 
     if integrator not in INTEGRATORS:
@@ -287,7 +290,7 @@ def scene_dict(description: JuiceGlassScene, optics: SceneOptics, *, width: int,
     if studio.backdrop_pattern == "checkerboard":
         periods = 1.0 / studio.checker_size_m  # the 2 m × 1 m backdrop holds 2/(2c) × 1/(2c) periods
         backdrop_texture = {"type": "checkerboard", "color0": {"type": "rgb", "value": [studio.backdrop_albedo] * 3},
-                            "color1": {"type": "rgb", "value": [0.05] * 3},
+                            "color1": {"type": "rgb", "value": [CHECKER_DARK_ALBEDO] * 3},
                             "to_uv": T().scale([periods, 0.5 * periods, 1.0])}
     centre = np.array([0.0, 0.0, 0.5 * description.glass.height_m])
     light_position = _orbit(centre, light.distance_m, light.elevation_deg, light.azimuth_deg)
@@ -314,7 +317,7 @@ JUICE_INTERFACES = ("glass_juice", "juice_air")
 
 
 def load_scene(description: JuiceGlassScene, *, width: int = 400, height: int = 300, optics: SceneOptics | None = None,
-               integrator: str = "volpathmis", max_depth: int = 256, variant: str | None = None) -> Any:
+               integrator: str = DEFAULT_INTEGRATOR, max_depth: int = 256, variant: str | None = None) -> Any:
     """Build the Mitsuba scene for ``description`` (optics from the models unless given)."""
     from scatterlab.render.backend import mitsuba
 
