@@ -6,16 +6,19 @@ only by paths that happen to hit the light. This integrator connects every mediu
 vertex and every rough surface vertex to the emitters *through* up to
 ``max_interfaces`` smooth dielectric or null interfaces (the juice/air surface, the
 juice/glass/air wall, the floor seen through the glass): it samples a point y on an area
-emitter as usual, then solves for the refracted chain x₀ → y with Newton's method
+emitter as usual, then solves for the chain x₀ → y (refracting, or reflecting where total
+internal reflection leaves no choice) with Newton's method
 (:mod:`scatterlab.render.integrators.chains`, the shooting form of manifold next-event
 estimation, Hanika et al. 2015), with Fresnel transmittance, the 1/η² radiance factors
-and the homogeneous media's transmittance on the way.
+and the homogeneous media's transmittance on the way. Design note:
+``docs/notes/manifold-nee.md``.
 
 **Unbiased MIS.** Each light path ending in a refraction chain can come from two
 strategies: path sampling (phase function / BSDF, free flights, lobe choices) and chain
 NEE. Both are weighted by the balance heuristic with densities in solid angle at x₀:
 p_path = p_dir(ω₀) · Π P(no scattering) · Π P(refraction lobe), and
-p_nee = p_A(y) · |det ∂y/∂ω₀| · 1[solver(x₀, y) finds this chain]. The indicator is
+p_nee = q · p_A(y) · |det ∂y/∂ω₀| · 1[solver(x₀, y) finds this chain], q the
+probability that NEE is attempted (Russian roulette, below). The indicator is
 evaluated exactly — the solver is deterministic given (x₀, y), and a path-sampled chain
 that reaches an emitter re-runs it — so Newton failures, missed solutions and multiple
 chains only cost variance, never bias. The MIS denominator p_nee + p_path also keeps
@@ -41,11 +44,12 @@ import drjit as dr
 import mitsuba as mi
 
 from scatterlab.errors import ScatterLabError
-from scatterlab.render.integrators.chains import (escape_probability, landing_jacobian, medium_coefficients,
-                                                   chain_event, direction_differential, normal_differential, seed_direction,
-                                                   solve_chain, transfer)
+from scatterlab.render.integrators.chains import (chain_event, direction_differential, escape_probability,
+                                                   landing_jacobian, medium_coefficients, normal_differential,
+                                                   seed_direction, solve_chain, transfer)
 
-#: Two directions closer than this (1 − cos) are the same chain (≈ 1.4 mrad).
+#: Two directions closer than this (1 − cos) are the same chain (≈ 4.5 mrad; distinct
+#: solutions differ by tens of degrees, Newton's tolerance moves ω₀ by ≈ 1 mrad).
 SAME_DIRECTION = 1e-5
 
 
@@ -80,6 +84,37 @@ def _nee_probability(scene: Any, phase_ctx: Any, medium: Any, ref: Any, wi: Any,
     return dr.minimum(1.0, estimate / threshold)
 
 
+def _free_flight(sampler: Any, medium: Any, ray: Any, si: Any, channel: Any, active: Any) -> tuple:
+    """Sample the next event along ``ray`` in a homogeneous medium from the hero channel's σs.
+
+    Returns (scatters, t, σs, σt, throughput factor, density ratios, escape probability):
+    the throughput factor is the path's f/p for the hero channel, the ratios each
+    channel's density over the hero's (hero-channel spectral MIS, Miller et al. 2019 §5).
+    """
+    in_medium = active & (medium != None)  # noqa: E711 - Dr.Jit pointer comparison
+    sigma_s, sigma_t = medium_coefficients(medium, ray.o, in_medium)
+    sigma_hero = _channel(sigma_s, channel)
+    u = sampler.next_1d(in_medium)
+    t_scatter = dr.select(sigma_hero > 0, -dr.log(dr.maximum(1.0 - u, 1e-30)) / sigma_hero, dr.inf)
+    scatters = in_medium & (t_scatter < si.t)
+    t = dr.select(scatters, t_scatter, dr.minimum(si.t, 1e30))
+    densities = dr.exp(-sigma_s * t) * dr.select(scatters, sigma_s, 1.0)
+    density_hero = _channel(densities, channel)
+    factor = dr.select(in_medium, dr.exp(-sigma_t * t) * dr.select(scatters, sigma_s, 1.0) / density_hero, 1.0)
+    ratios = dr.select(in_medium, densities / density_hero, 1.0)
+    escape = dr.select(in_medium & ~scatters, escape_probability(sigma_s, t), 1.0)
+    return scatters, t, sigma_s, sigma_t, factor, ratios, escape
+
+
+def _medium_interaction(ray: Any, t: Any, medium: Any, sigma_s: Any, sigma_t: Any) -> Any:
+    mei = dr.zeros(mi.MediumInteraction3f)
+    mei.t, mei.p, mei.wi = t, ray(t), -ray.d
+    mei.sh_frame = mi.Frame3f(mei.wi)
+    mei.time, mei.wavelengths, mei.medium = ray.time, ray.wavelengths, medium
+    mei.sigma_s, mei.sigma_t = sigma_s, sigma_t
+    return mei
+
+
 def _area_density(scene: Any, ref: Any, si: Any, active: Any) -> Any:
     """p_A(y): density per unit emitter area of NEE choosing the point ``si`` from ``ref``."""
     ds = mi.DirectionSample3f(scene, si, ref)
@@ -100,8 +135,8 @@ class VolpathMNEE(mi.SamplingIntegrator):
         self.threshold = float(props.get("nee_threshold", NEE_CONTRIBUTION_THRESHOLD))
         if (self.max_depth < 1 or self.rr_depth < 1 or not 0 <= self.max_interfaces <= 16
                 or self.newton_iterations < 0 or not self.threshold > 0):
-            raise ScatterLabError("volpath_mnee: max_depth must be ≥ 1 (or −1: no limit), rr_depth ≥ 1, max_interfaces in [0, 16], "
-                                  "newton_iterations ≥ 0 and nee_threshold > 0")
+            raise ScatterLabError("volpath_mnee: max_depth must be ≥ 1 (or −1: no limit), rr_depth ≥ 1, "
+                                  "max_interfaces in [0, 16], newton_iterations ≥ 0 and nee_threshold > 0")
         self._checked: set[int] = set()
 
     def _check_scene(self, scene: Any) -> None:
@@ -113,6 +148,57 @@ class VolpathMNEE(mi.SamplingIntegrator):
                     raise ScatterLabError(f"volpath_mnee supports homogeneous media only; shape {shape.id()!r} "
                                           "bounds a heterogeneous medium (use volpathmis)")
         self._checked.add(id(scene))
+
+    def _emission_weight(self, scene: Any, phase_ctx: Any, si: Any, emitter: Any, emitting: Any, chain: Any,
+                         x0: Any, x0_wi: Any, x0_in_medium: Any, w0: Any, medium0: Any, p_path: Any,
+                         dPa: Any, dPb: Any, bent: Any) -> Any:
+        """MIS weight of emission reached by path sampling, against chain NEE from x₀."""
+        area_hit = emitting & si.is_valid()
+        p_area = _area_density(scene, x0, si, area_hit & chain)
+        check = area_hit & chain & (p_area > 0)
+        attempted = _nee_probability(scene, phase_ctx, medium0, x0, x0_wi, x0_in_medium, si.p, check, self.threshold)
+        seed = seed_direction(scene, x0, si.p, si.n, self.max_interfaces, check)
+        verify = solve_chain(scene, x0, seed, si.p, si.n, emitter, medium0, mi.Bool(True), mi.Float(dr.inf),
+                             self.max_interfaces, self.newton_iterations, check)
+        same = check & verify.found & (dr.dot(verify.direction, w0) > 1.0 - SAME_DIRECTION)
+        p_nee = dr.select(same, attempted * p_area * landing_jacobian(dPa, dPb, si.n), 0.0)
+        environment_hit = emitting & ~si.is_valid() & chain & ~bent
+        ds_env = mi.DirectionSample3f(scene, si, x0)
+        p_nee[environment_hit] = scene.pdf_emitter_direction(x0, ds_env, environment_hit)
+        weight = dr.select(chain, p_path / (p_path + p_nee), 1.0)
+        return dr.select(dr.isfinite(weight), weight, 0.0)
+
+    def _next_event(self, scene: Any, sampler: Any, ctx: Any, phase_ctx: Any, mei: Any, si: Any, bsdf: Any,
+                    scatter: Any, rough: Any, medium: Any, vertex: Any) -> tuple[Any, Any]:
+        """(contribution / throughput, connected) of chain NEE from a medium or rough surface vertex."""
+        ref = dr.zeros(mi.Interaction3f)
+        ref[scatter] = mei
+        ref[rough] = si
+        ds, emitter_weight = scene.sample_emitter_direction(ref, sampler.next_2d(vertex), False, vertex)
+        vertex &= ds.pdf > 0
+        to_surface = mi.has_flag(ds.emitter.flags(), mi.EmitterFlags.Surface) & ~ds.delta
+        vertex_medium = mi.MediumPtr(medium)
+        vertex_medium[rough & si.is_medium_transition()] = si.target_medium(ds.d)
+        attempted = dr.select(to_surface, _nee_probability(scene, phase_ctx, vertex_medium, ref, mei.wi, scatter,
+                                                           ds.p, vertex, self.threshold), 1.0)
+        vertex &= sampler.next_1d(vertex) < attempted
+        seed = seed_direction(scene, ref, ds.p, ds.n, self.max_interfaces, vertex & to_surface)
+        solution = solve_chain(scene, ref, dr.select(to_surface, seed, ds.d), ds.p, ds.n, ds.emitter, vertex_medium,
+                               to_surface, ds.dist * (1 - 1e-4), self.max_interfaces, self.newton_iterations, vertex)
+        omega, lands = solution.direction, solution.chain
+        phase_value, phase_pdf = mei.medium.phase_function().eval_pdf(phase_ctx, mei, omega, vertex & scatter)
+        bsdf_value, bsdf_pdf = bsdf.eval_pdf(ctx, si, si.to_local(omega), vertex & rough)
+        f = dr.select(scatter, mi.Spectrum(phase_value), bsdf_value)
+        p_sampled = dr.select(scatter, phase_pdf, bsdf_pdf) * lands.sampling
+        same_side = scatter | (dr.dot(omega, si.n) * dr.dot(ds.d, si.n) > 0)
+        connected = vertex & solution.found & same_side
+        p_light = _area_density(scene, ref, lands.end, connected & to_surface) * landing_jacobian(
+            lands.dPa, lands.dPb, lands.end.n)
+        surface_light = lands.end.emitter(scene).eval(lands.end, connected & to_surface)
+        through_chain = f * lands.transmittance * surface_light / (attempted * p_light + p_sampled)
+        direct = f * lands.transmittance * emitter_weight * dr.select(ds.delta, 1.0, ds.pdf / (ds.pdf + p_sampled))
+        contribution = dr.select(to_surface, through_chain, direct)
+        return dr.select(dr.all(dr.isfinite(contribution)), contribution, 0.0), connected
 
     @dr.syntax
     def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> tuple:
@@ -128,7 +214,7 @@ class VolpathMNEE(mi.SamplingIntegrator):
         eta_product = mi.Float(1.0)
         depth = mi.UInt32(0)
         medium = dr.zeros(mi.MediumPtr) if medium is None else mi.MediumPtr(medium)
-        # The refraction chain the path is on since its last rough vertex x₀ (for MIS).
+        # The chain the path is on since its last rough vertex x₀, for the MIS weights.
         chain = mi.Bool(False)
         x0 = dr.zeros(mi.Interaction3f)
         x0_wi = mi.Vector3f(0.0)
@@ -144,104 +230,41 @@ class VolpathMNEE(mi.SamplingIntegrator):
 
         while active:
             si = scene.ray_intersect(ray, mi.RayFlags.All | mi.RayFlags.dNSdUV, False, active)
-
-            # ---- free flight: distances from the hero channel's σs, absorption as a weight
-            in_medium = active & (medium != None)  # noqa: E711 - Dr.Jit pointer comparison
-            sigma_s, sigma_t = medium_coefficients(medium, ray.o, in_medium)
-            sigma_hero = _channel(sigma_s, channel)
-            u = sampler.next_1d(in_medium)
-            t_scatter = dr.select(sigma_hero > 0, -dr.log(dr.maximum(1.0 - u, 1e-30)) / sigma_hero, dr.inf)
-            scatter = in_medium & (t_scatter < si.t)
-            t = dr.select(scatter, t_scatter, dr.minimum(si.t, 1e30))
-            densities = dr.exp(-sigma_s * t) * dr.select(scatter, sigma_s, 1.0)
-            density_hero = _channel(densities, channel)
-            hero[in_medium] = hero * dr.exp(-sigma_t * t) * dr.select(scatter, sigma_s, 1.0) / density_hero
-            ratios[in_medium] = ratios * densities / density_hero
-            p_path[in_medium & ~scatter] = p_path * escape_probability(sigma_s, t)
+            scatter, t, sigma_s, sigma_t, factor, ratio, escape = _free_flight(sampler, medium, ray, si, channel,
+                                                                               active)
+            hero *= factor
+            ratios *= ratio
+            p_path *= escape
             beta = hero / dr.mean(ratios)
             moved = active & ~scatter & chain & si.is_valid()
             dPa[moved] = transfer(dPa, dDa, ray.d, si.t, si.n)
             dPb[moved] = transfer(dPb, dDb, ray.d, si.t, si.n)
+            mei = _medium_interaction(ray, t, medium, sigma_s, sigma_t)
 
-            mei = dr.zeros(mi.MediumInteraction3f)
-            mei.t = t
-            mei.p = ray(t)
-            mei.wi = -ray.d
-            mei.sh_frame = mi.Frame3f(mei.wi)
-            mei.time = ray.time
-            mei.wavelengths = ray.wavelengths
-            mei.medium = medium
-            mei.sigma_s, mei.sigma_t = sigma_s, sigma_t
-
+            # ---- emission reached by path sampling
             surface = active & ~scatter
-            # ---- emission reached by path sampling (weighted against chain NEE from x₀)
             emitter = si.emitter(scene)
-            emitting = surface & (emitter != None)  # noqa: E711
-            emitted = emitter.eval(si, emitting)
-            area_hit = emitting & si.is_valid()
-            p_area = _area_density(scene, x0, si, area_hit & chain)
-            check = area_hit & chain & (p_area > 0)
-            attempted = _nee_probability(scene, phase_ctx, medium0, x0, x0_wi, x0_in_medium, si.p, check,
-                                         self.threshold)
-            seed = seed_direction(scene, x0, si.p, si.n, self.max_interfaces, check)
-            verify = solve_chain(scene, x0, seed, si.p, si.n, emitter, medium0, mi.Bool(True), mi.Float(dr.inf),
-                                 self.max_interfaces, self.newton_iterations, check)
-            same = check & verify.found & (dr.dot(verify.direction, w0) > 1.0 - SAME_DIRECTION)
-            p_nee = dr.select(same, attempted * p_area * landing_jacobian(dPa, dPb, si.n), 0.0)
-            environment_hit = emitting & ~si.is_valid() & chain & ~bent
-            ds_env = mi.DirectionSample3f(scene, si, x0)
-            p_nee[environment_hit] = scene.pdf_emitter_direction(x0, ds_env, environment_hit)
-            weight = dr.select(chain, p_path / (p_path + p_nee), 1.0)
-            L[emitting] = L + beta * emitted * dr.select(dr.isfinite(weight), weight, 0.0)
+            emitting = surface & (emitter != None)  # noqa: E711 - Dr.Jit pointer comparison
+            weight = self._emission_weight(scene, phase_ctx, si, emitter, emitting, chain, x0, x0_wi, x0_in_medium,
+                                           w0, medium0, p_path, dPa, dPb, bent)
+            L[emitting] = L + beta * emitter.eval(si, emitting) * weight
 
+            # ---- next-event estimation through chains, from medium and rough surface vertices
             surface &= si.is_valid()
             bsdf = si.bsdf(ray)
             rough = surface & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+            vertex = (scatter | rough) & (depth + 1 < self.max_depth)
+            contribution, connected = self._next_event(scene, sampler, ctx, phase_ctx, mei, si, bsdf, scatter, rough,
+                                                       medium, vertex)
+            L[connected] = L + beta * contribution
 
-            # ---- next-event estimation through refraction chains, from medium and rough vertices
-            vertex = (scatter & (depth + 1 < self.max_depth)) | (rough & (depth + 1 < self.max_depth))
-            ref = dr.zeros(mi.Interaction3f)
-            ref[scatter] = mei
-            ref[rough] = si
-            ds, emitter_weight = scene.sample_emitter_direction(ref, sampler.next_2d(vertex), False, vertex)
-            vertex &= ds.pdf > 0
-            to_surface = mi.has_flag(ds.emitter.flags(), mi.EmitterFlags.Surface) & ~ds.delta
-            vertex_medium = mi.MediumPtr(medium)
-            vertex_medium[rough & si.is_medium_transition()] = si.target_medium(ds.d)
-            attempted = dr.select(to_surface, _nee_probability(scene, phase_ctx, vertex_medium, ref, mei.wi, scatter,
-                                                               ds.p, vertex, self.threshold), 1.0)
-            vertex &= sampler.next_1d(vertex) < attempted
-            seed = seed_direction(scene, ref, ds.p, ds.n, self.max_interfaces, vertex & to_surface)
-            solution = solve_chain(scene, ref, dr.select(to_surface, seed, ds.d), ds.p, ds.n, ds.emitter,
-                                   vertex_medium, to_surface, ds.dist * (1 - 1e-4), self.max_interfaces,
-                                   self.newton_iterations, vertex)
-            omega = solution.direction
+            # ---- phase-function and BSDF sampling
             phase = mei.medium.phase_function()
-            phase_value, phase_pdf = phase.eval_pdf(phase_ctx, mei, omega, vertex & scatter)
-            bsdf_value, bsdf_pdf = bsdf.eval_pdf(ctx, si, si.to_local(omega), vertex & rough)
-            f = dr.select(scatter, mi.Spectrum(phase_value), bsdf_value)
-            p_dir = dr.select(scatter, phase_pdf, bsdf_pdf)
-            same_side = scatter | (dr.dot(omega, si.n) * dr.dot(ds.d, si.n) > 0)
-            connected = vertex & solution.found & same_side
-            lands = solution.chain
-            p_light = _area_density(scene, ref, lands.end, connected & to_surface) * landing_jacobian(
-                lands.dPa, lands.dPb, lands.end.n)
-            surface_light = lands.end.emitter(scene).eval(lands.end, connected & to_surface)
-            p_sampled = p_dir * lands.sampling
-            through_chain = f * lands.transmittance * surface_light / (attempted * p_light + p_sampled)
-            direct_weight = dr.select(ds.delta, 1.0, ds.pdf / (ds.pdf + p_sampled))
-            direct = f * lands.transmittance * emitter_weight * direct_weight
-            contribution = beta * dr.select(to_surface, through_chain, direct)
-            L[connected] = L + dr.select(dr.all(dr.isfinite(contribution)), contribution, 0.0)
-
-            # ---- phase-function sampling
-            phase_sample, phase_weight, sampled_phase_pdf = phase.sample(
-                phase_ctx, mei, sampler.next_1d(scatter), sampler.next_2d(scatter), scatter)
-            scatter &= sampled_phase_pdf > 0
+            phase_sample, phase_weight, phase_pdf = phase.sample(phase_ctx, mei, sampler.next_1d(scatter),
+                                                                 sampler.next_2d(scatter), scatter)
+            scatter &= phase_pdf > 0
             hero[scatter] = hero * phase_weight
             depth[scatter] = depth + 1
-
-            # ---- BSDF sampling
             bs, bsdf_weight = bsdf.sample(ctx, si, sampler.next_1d(surface), sampler.next_2d(surface), surface)
             surface &= bs.pdf > 0
             out = si.to_world(bs.wo)
@@ -250,7 +273,7 @@ class VolpathMNEE(mi.SamplingIntegrator):
             is_null = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Null)
             depth[surface & ~is_null] = depth + 1
 
-            # ---- chain bookkeeping: continue through smooth refraction, restart at rough vertices
+            # ---- chain bookkeeping: continue through chain events, restart at rough vertices
             in_chain, reflects = chain_event(bs)
             continues = surface & chain & ~rough & (crossed < self.max_interfaces) & in_chain
             normal = si.sh_frame.n
@@ -261,15 +284,15 @@ class VolpathMNEE(mi.SamplingIntegrator):
             bent |= continues & ~is_null
             crossed[continues] = crossed + 1
             chain &= ~surface | continues
-            starts_surface = rough & surface & mi.has_flag(bs.sampled_type, mi.BSDFFlags.Smooth)
-            starts = scatter | starts_surface
+            starts = scatter | (rough & surface & mi.has_flag(bs.sampled_type, mi.BSDFFlags.Smooth))
             new_direction = dr.select(scatter, phase_sample, out)
             chain |= starts
-            x0[starts] = ref
+            x0[starts & scatter] = mei
+            x0[starts & ~scatter] = si
             x0_wi[starts] = mei.wi
             x0_in_medium[starts] = scatter
             w0[starts] = new_direction
-            p_path[starts] = dr.select(scatter, sampled_phase_pdf, bs.pdf)
+            p_path[starts] = dr.select(scatter, phase_pdf, bs.pdf)
             e1, e2 = mi.coordinate_system(new_direction)
             dPa[starts] = mi.Vector3f(0)
             dPb[starts] = mi.Vector3f(0)
@@ -279,8 +302,7 @@ class VolpathMNEE(mi.SamplingIntegrator):
             crossed[starts] = 0
 
             # ---- next ray, medium, termination
-            next_ray = dr.select(scatter, mei.spawn_ray(phase_sample), si.spawn_ray(out))
-            ray[scatter | surface] = next_ray
+            ray[scatter | surface] = dr.select(scatter, mei.spawn_ray(phase_sample), si.spawn_ray(out))
             medium[surface & si.is_medium_transition()] = si.target_medium(out)
             medium0[starts] = medium
             beta = hero / dr.mean(ratios)
@@ -294,4 +316,4 @@ class VolpathMNEE(mi.SamplingIntegrator):
 
     def to_string(self) -> str:
         return (f"VolpathMNEE[max_depth={self.max_depth}, max_interfaces={self.max_interfaces}, "
-                f"newton_iterations={self.newton_iterations}]")
+                f"newton_iterations={self.newton_iterations}, nee_threshold={self.threshold}]")
