@@ -145,11 +145,11 @@ def main() -> None:
           "mse_new": results[NEW]["mse_at_budget"], "mse_stock": results[best_stock]["mse_at_budget"],
           "mse_ratio_vs_stock": ratio})
 
-    title = (f"juice glass {args.width}×{args.height}, {variant}; reference {reference_record['spp']} spp {NEW} "
-             f"(noise MSE {noise:.1e} subtracted)")
+    title = (f"juice glass {args.width}×{args.height}, {variant}\nreference {reference_record['spp']} spp {NEW} "
+             f"(its noise MSE {noise:.1e} subtracted)")
     if args.plot:
         plot({k: v["curve_seconds_spp_mse"] for k, v in results.items()}, args.plot, title)
-    print(f"\nMSE over the liquid region vs time — {title}:", file=sys.stderr)
+    print(f"\nMSE over the liquid region vs time — {title.replace(chr(10), '; ')}:", file=sys.stderr)
     for integrator, result in results.items():
         points = "  ".join(f"{t:5.1f}s/{n}spp: {e:.2e}" for t, n, e in result["curve_seconds_spp_mse"])
         print(f"  {integrator:12} {result['samples_per_s'] / 1e6:5.2f} M samples/s  first pass "

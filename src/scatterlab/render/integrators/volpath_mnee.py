@@ -175,13 +175,13 @@ class VolpathMNEE(mi.SamplingIntegrator):
         ref[scatter] = mei
         ref[rough] = si
         ds, emitter_weight = scene.sample_emitter_direction(ref, sampler.next_2d(vertex), False, vertex)
-        vertex &= ds.pdf > 0
+        vertex = vertex & (ds.pdf > 0)  # a new mask: the caller's stays as it was
         to_surface = mi.has_flag(ds.emitter.flags(), mi.EmitterFlags.Surface) & ~ds.delta
         vertex_medium = mi.MediumPtr(medium)
         vertex_medium[rough & si.is_medium_transition()] = si.target_medium(ds.d)
         attempted = dr.select(to_surface, _nee_probability(scene, phase_ctx, vertex_medium, ref, mei.wi, scatter,
                                                            ds.p, vertex, self.threshold), 1.0)
-        vertex &= sampler.next_1d(vertex) < attempted
+        vertex = vertex & (sampler.next_1d(vertex) < attempted)
         seed = seed_direction(scene, ref, ds.p, ds.n, self.max_interfaces, vertex & to_surface)
         solution = solve_chain(scene, ref, dr.select(to_surface, seed, ds.d), ds.p, ds.n, ds.emitter, vertex_medium,
                                to_surface, ds.dist * (1 - 1e-4), self.max_interfaces, self.newton_iterations, vertex)
