@@ -135,7 +135,8 @@ def test_more_particles_blur_the_backdrop_seen_through_the_juice(mi, mask):
     scenes = [load_scene(description.with_juice(concentration_g_per_l=0.0), width=WIDTH, height=HEIGHT)
               for description in (checker, plain)]
     contrast = []
-    for concentration in (0.0, 0.5, 3.0):
+    # the pattern fades by 0.2 g/l; beyond, what is left is its effect on the juice's lighting
+    for concentration in (0.0, 0.02, 0.2):
         for scene in scenes:
             update_juice(scene, scene_optics(checker.with_juice(concentration_g_per_l=concentration)).juice)
         contrast.append(_pattern_variance(*scenes, mask, spp=64))

@@ -307,8 +307,13 @@ class VolpathMNEE(mi.SamplingIntegrator):
             medium0[starts] = medium
             beta = hero / dr.mean(ratios)
             active &= (scatter | surface) & (depth < self.max_depth) & dr.any(beta != 0.0) & dr.all(dr.isfinite(beta))
-            survive = dr.minimum(dr.max(beta) * dr.square(eta_product), 0.95)
-            roulette = active & (depth > self.rr_depth)
+            # Roulette on the largest weight the path can still reach, max_c hero_c / ratio_c (≥ beta/3),
+            # and never on a path that can still reach ≥ 1: the MIS denominator mean(ratios) may
+            # shrink later, and a capped survival probability (Mitsuba's 0.95) multiplies the weight
+            # of a long walk by 1/0.95 per vertex — 10³ after the ~150 vertices of a dense juice.
+            potential = dr.max(dr.select(ratios > 0, hero / ratios, 0.0))
+            survive = dr.minimum(potential * dr.square(eta_product), 1.0)
+            roulette = active & (depth > self.rr_depth) & (survive < 1.0)
             active &= ~roulette | (sampler.next_1d(roulette) < survive)
             hero[roulette] = hero / survive
 
