@@ -5,7 +5,7 @@ import pytest
 
 from scatterlab import ScatterLabError
 from scatterlab.compare import Region
-from scatterlab.compare.fit import CachedRenderer, FitParameter, analysis_by_synthesis, cost
+from scatterlab.compare.fit import NOISE_SEED_PAIRS, CachedRenderer, FitParameter, analysis_by_synthesis, cost
 
 Y, X = np.mgrid[0:24, 0:32] / 32.0
 
@@ -37,7 +37,7 @@ def test_recovers_parameters_with_noise_and_an_unknown_exposure(truth_a, truth_b
     assert result.estimate["a"] == pytest.approx(truth_a, rel=0.15)
     low, high = result.uncertainty["a"]
     assert low <= result.estimate["a"] <= high and not result.warnings
-    assert result.renders <= 2 * (len(PARAMS[0].grid) * len(PARAMS[1].grid) + 24) + 4  # two seeds per point
+    assert result.renders <= 2 * (len(PARAMS[0].grid) * len(PARAMS[1].grid) + 24 + NOISE_SEED_PAIRS)  # two seeds per point
 
 
 def test_the_two_seed_cost_removes_the_variance_bias():

@@ -25,7 +25,7 @@ class OneLineErrorParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from scatterlab.cli import compare, materials, optics, render, stable, view
+    from scatterlab.cli import compare, fit, materials, optics, render, stable, view
 
     parser = OneLineErrorParser(prog="scatterlab", description="ScatterLab: predict, render and validate the appearance "
                                 "of translucent and transparent materials. Run 'scatterlab GROUP --help' for the commands.")
@@ -35,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.register(groups)
     materials.register(groups)
     compare.register(groups)
+    fit.register(groups)
     view.register(groups)
     stable.register(groups)
     return parser

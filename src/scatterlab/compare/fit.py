@@ -32,6 +32,8 @@ from scatterlab.errors import ScatterLabError
 
 Renderer = Callable[[dict, int], np.ndarray]
 FLAT_FRACTION = 0.5
+#: Seed pairs rendered at the estimate to measure the cost's noise floor.
+NOISE_SEED_PAIRS = 4
 
 
 @dataclass(frozen=True)
@@ -148,7 +150,8 @@ def analysis_by_synthesis(render: Renderer, reference: np.ndarray, region: Regio
         estimate, extra = _refine(evaluate, parameters, estimate, max_refine_renders)
         evaluations += extra
     error = evaluate(estimate)
-    noise = abs(evaluate(estimate, seed + 2) - error)  # how far the cost moves with other seeds
+    # How far the cost moves when only the seeds change: the spread over independent seed pairs.
+    noise = float(np.std([error] + [evaluate(estimate, seed + 2 * k) for k in range(1, NOISE_SEED_PAIRS)], ddof=1))
     samples = [({n: row[n] for n in names}, row["rmse"]) for row in table] + evaluations
     uncertainty, warnings = _uncertainty(parameters, samples, error, noise)
     return FitResult(estimate, error, table, uncertainty, noise, cached.renders, method, warnings)

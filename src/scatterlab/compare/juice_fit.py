@@ -1,0 +1,120 @@
+"""Estimate the juice's production parameters from a photograph of the juice glass (paper I §5).
+
+A :class:`JuiceRenderer` keeps one loaded scene and only updates its media between
+renders (no rebuild, no recompilation), so a grid scan costs its samples only. The
+photograph is reduced to the fit's render resolution by averaging whole blocks of
+pixels (it must show the scene's framing); the patch scales with it.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from scatterlab.compare.fit import FitParameter, FitResult, analysis_by_synthesis
+from scatterlab.compare.regions import Region
+from scatterlab.errors import ScatterLabError
+from scatterlab.materials.apple_juice import STORAGE_DAYS
+from scatterlab.render.scenes.juice_glass import JuiceGlassScene
+
+#: What ``fit_juice`` can estimate: bounds and the grid scanned (storage periods are the
+#: measured ones of paper I, Table 1; concentrations span the thesis' Fig. 3 range).
+JUICE_PARAMETERS = {
+    "concentration": FitParameter("concentration", 0.02, 4.0, (0.02, 0.05, 0.1, 0.2, 0.35, 0.5, 0.8, 1.2, 2.0, 4.0)),
+    "storage_days": FitParameter("storage_days", STORAGE_DAYS[0], STORAGE_DAYS[-1], STORAGE_DAYS, discrete=True),
+    "glass_absorption_scale": FitParameter("glass_absorption_scale", 0.0, 400.0, (0.0, 8.0, 25.0, 50.0, 100.0, 200.0, 400.0)),
+}
+
+
+class JuiceRenderer:
+    """``render(params, seed) → image`` for :func:`analysis_by_synthesis` on the juice glass."""
+
+    def __init__(self, description: JuiceGlassScene, *, width: int, height: int, spp: int,
+                 integrator: str | None = None) -> None:
+        from scatterlab.render.integrators import DEFAULT_INTEGRATOR
+        from scatterlab.render.scenes.juice_glass import load_scene
+
+        if spp < 1:
+            raise ScatterLabError(f"samples per pixel must be ≥ 1, got {spp}")
+        self.description, self.spp = description, spp
+        self.scene = load_scene(description, width=width, height=height, integrator=integrator or DEFAULT_INTEGRATOR)
+
+    def __call__(self, params: dict, seed: int) -> np.ndarray:
+        from scatterlab.optics import CROWN_GLASS_SIGMA_A_PER_M
+        from scatterlab.render.backend import render
+        from scatterlab.render.scenes.juice_glass import scene_optics, update_glass_absorption, update_juice
+
+        juice = self.description.juice
+        described = self.description.with_juice(
+            concentration_g_per_l=float(params.get("concentration", juice.concentration_g_per_l)),
+            storage_days=float(params.get("storage_days", juice.storage_days)))
+        update_juice(self.scene, scene_optics(described).juice)
+        scale = float(params.get("glass_absorption_scale", self.description.glass.absorption_scale))
+        update_glass_absorption(self.scene, tuple(scale * s for s in CROWN_GLASS_SIGMA_A_PER_M))
+        return np.asarray(render(self.scene, spp=self.spp, seed=seed), dtype=np.float64)
+
+
+def downsample(image: np.ndarray, factor: int) -> np.ndarray:
+    """Mean over ``factor``×``factor`` blocks (the image is cropped to whole blocks)."""
+    if factor == 1:
+        return image
+    h, w = (image.shape[0] // factor) * factor, (image.shape[1] // factor) * factor
+    if h == 0 or w == 0:
+        raise ScatterLabError(f"the photograph ({image.shape[1]}×{image.shape[0]}) is smaller than one "
+                              f"{factor}×{factor} block")
+    return image[:h, :w].reshape(h // factor, factor, w // factor, factor, -1).mean(axis=(1, 3))
+
+
+def fit_juice(photo: np.ndarray, region: Region, *, description: JuiceGlassScene = JuiceGlassScene(),
+              parameters: Sequence[str] = ("concentration", "storage_days"), method: str = "grid+refine",
+              width: int = 64, spp: int = 32, integrator: str | None = None, seed: int = 0,
+              progress: bool = True) -> FitResult:
+    """Analysis by synthesis of the juice glass against ``photo`` (linear RGB) over ``region``.
+
+    Renders at ``width`` pixels across (the photograph is block-averaged to match), two
+    independent seeds per point (see :mod:`scatterlab.compare.fit`), exposure matched over
+    the whole image.
+    """
+    unknown = [p for p in parameters if p not in JUICE_PARAMETERS]
+    if unknown or not parameters:
+        raise ScatterLabError(f"unknown fit parameter(s) {', '.join(unknown) or '(none given)'}; "
+                              f"choose from {', '.join(JUICE_PARAMETERS)}")
+    photo = np.asarray(photo, dtype=np.float64)
+    factor = max(1, photo.shape[1] // width)
+    if region.mask is not None:
+        region.select(photo.shape)  # checks the mask against the full photograph
+        mask = downsample(region.mask[..., None].astype(float), factor)[..., 0] >= 0.5
+        scaled = Region(mask=mask)
+    else:
+        region.select(photo.shape)
+        scaled = region.scaled(1 / factor, 1 / factor)
+    small = downsample(photo, factor)
+    scaled.select(small.shape)
+    if abs(small.shape[1] / small.shape[0] - photo.shape[1] / photo.shape[0]) > 0.05:
+        raise ScatterLabError("the photograph's aspect ratio changes too much when reduced; use a larger --width")
+    renderer = JuiceRenderer(description, width=small.shape[1], height=small.shape[0], spp=spp, integrator=integrator)
+    return analysis_by_synthesis(renderer, small, scaled, [JUICE_PARAMETERS[p] for p in parameters], method=method,
+                                 seed=seed, progress=progress)
+
+
+def plot_landscape(result: FitResult, path, *, overwrite: bool = False):
+    """Cost against the first parameter, one line per value of the second (the thesis' Table 2 / Fig. 4)."""
+    from scatterlab.plotting import pyplot, save_figure
+
+    names = [k for k in result.table[0] if k != "rmse"]
+    fig, ax = pyplot().subplots(figsize=(6.2, 4.2), constrained_layout=True)
+    first = names[0]
+    groups = sorted({row[names[1]] for row in result.table}) if len(names) > 1 else [None]
+    for value in groups:
+        rows = sorted((r for r in result.table if value is None or r[names[1]] == value), key=lambda r: r[first])
+        label = f"{names[1]} = {value:g}" if value is not None else None
+        ax.plot([r[first] for r in rows], [r["rmse"] for r in rows], "o-", label=label)
+    ax.axhline(result.error + result.noise_floor, color="grey", ls=":", label="best + noise floor")
+    ax.axvline(result.estimate[first], color="k", lw=0.8)
+    if first == "concentration":
+        ax.set_xscale("log")
+    ax.set_xlabel(first)
+    ax.set_ylabel("RMSE over the patch (noise-free estimate)")
+    ax.legend(fontsize=8)
+    return save_figure(fig, path, overwrite=overwrite)
