@@ -75,3 +75,28 @@ def add_output_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON document on stdout instead of a table")
     parser.add_argument("--plot", metavar="FILE.png", help="also save a plot of σs, σa and g against wavelength")
     parser.add_argument("--overwrite", action="store_true", help="allow --plot to replace an existing file")
+
+
+def add_image_flags(parser: argparse.ArgumentParser, *, region_required: bool, whose: str) -> None:
+    """``--patch X,Y,W,H`` | ``--mask FILE`` and ``--assume-linear`` | ``--assume-srgb``."""
+    where = parser.add_mutually_exclusive_group(required=region_required)
+    where.add_argument("--patch", metavar="X,Y,W,H", help=f"rectangle in {whose} pixels")
+    where.add_argument("--mask", metavar="FILE", help="mask image; pixels brighter than half count")
+    encoding = parser.add_mutually_exclusive_group()
+    encoding.add_argument("--assume-linear", action="store_true", help="treat 8/16-bit files as linear")
+    encoding.add_argument("--assume-srgb", action="store_true", help="treat float files as sRGB-encoded")
+
+
+def image_encoding(args: argparse.Namespace) -> str:
+    """The ``assume`` argument of :func:`scatterlab.compare.load_image` chosen by the flags."""
+    return "linear" if args.assume_linear else "srgb" if args.assume_srgb else "auto"
+
+
+def region_from(args: argparse.Namespace):
+    """The Region the ``--patch`` / ``--mask`` flags select (the whole image without either)."""
+    from scatterlab.compare import Region
+    from scatterlab.compare.regions import load_mask, parse_patch
+
+    if args.patch:
+        return Region(patch=parse_patch(args.patch))
+    return Region(mask=load_mask(args.mask)) if args.mask else Region()

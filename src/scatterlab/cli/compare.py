@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from scatterlab.cli._arguments import add_image_flags, image_encoding, region_from
+
 
 def register(groups: argparse._SubParsersAction) -> None:
     parser = groups.add_parser("compare", help="compare a rendering with a photograph (metrics, error map)",
@@ -13,33 +15,27 @@ def register(groups: argparse._SubParsersAction) -> None:
                                            "PNG/JPEG/TIFF are decoded from sRGB, EXR is linear.")
     parser.add_argument("reference")
     parser.add_argument("test")
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument("--patch", metavar="X,Y,W,H", help="rectangle in reference pixels")
-    where.add_argument("--mask", metavar="FILE", help="mask image; pixels brighter than half count")
+    add_image_flags(parser, region_required=False, whose="reference")
     parser.add_argument("--metrics", default="rmse,ssim,flip,de2000", help="comma-separated: rmse,ssim,flip,de2000,relative")
     parser.add_argument("--error-map", metavar="FILE.png", help="write test | reference | log-error panel")
     parser.add_argument("--resize", action="store_true", help="resample the test image to the reference's size")
     parser.add_argument("--match-exposure", action="store_true", help="scale the test image to the reference first")
-    encoding = parser.add_mutually_exclusive_group()
-    encoding.add_argument("--assume-linear", action="store_true", help="treat 8/16-bit files as linear")
-    encoding.add_argument("--assume-srgb", action="store_true", help="treat float files as sRGB-encoded")
     parser.add_argument("--overwrite", action="store_true", help="allow --error-map to replace a file")
     parser.add_argument("--json", action="store_true", help="print JSON on stdout")
     parser.set_defaults(run=run_compare)
 
 
 def run_compare(args: argparse.Namespace) -> int:
-    from scatterlab.compare import Region, compare, exposure_scale, load_image
+    from scatterlab.compare import compare, exposure_scale, load_image
     from scatterlab.compare.images import match_size
-    from scatterlab.compare.regions import load_mask, parse_patch
     from scatterlab.files import check_writable
 
-    assume = "linear" if args.assume_linear else "srgb" if args.assume_srgb else "auto"
+    assume = image_encoding(args)
     if args.error_map:
         check_writable(args.error_map, overwrite=args.overwrite)
     reference = load_image(args.reference, assume=assume)
     test = match_size(load_image(args.test, assume=assume), reference.shape[:2], resize=args.resize)
-    region = Region(patch=parse_patch(args.patch)) if args.patch else Region(mask=load_mask(args.mask)) if args.mask else Region()
+    region = region_from(args)
     region.select(reference.shape)
     scale = exposure_scale(test, reference, region) if args.match_exposure else 1.0
     metrics = tuple(m.strip() for m in args.metrics.split(",") if m.strip())

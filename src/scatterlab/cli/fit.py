@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from scatterlab.cli._arguments import integer
+from scatterlab.cli._arguments import add_image_flags, image_encoding, integer, region_from
 
 
 def register(groups: argparse._SubParsersAction) -> None:
@@ -18,9 +18,7 @@ def register(groups: argparse._SubParsersAction) -> None:
                     "over the whole image), refine, and report the estimate with the range that fits within "
                     "the noise floor. The photograph must show the scene's framing (see --scene).")
     juice.add_argument("photo", metavar="PHOTO", help="photograph or rendering (PNG/JPEG/TIFF sRGB, EXR linear)")
-    where = juice.add_mutually_exclusive_group(required=True)
-    where.add_argument("--patch", metavar="X,Y,W,H", help="rectangle in photograph pixels")
-    where.add_argument("--mask", metavar="FILE", help="mask image; pixels brighter than half count")
+    add_image_flags(juice, region_required=True, whose="photograph")
     juice.add_argument("--scene", metavar="FILE.json", help="scene description (default: the built-in juice glass)")
     juice.add_argument("--params", default="concentration,storage-days",
                        help="comma-separated: concentration, storage-days, glass-absorption (default the first two)")
@@ -28,9 +26,6 @@ def register(groups: argparse._SubParsersAction) -> None:
     juice.add_argument("--width", type=integer(16, 1024), default=64, help="render width of the fit (default 64)")
     juice.add_argument("--spp", type=integer(1, 65536), default=32, help="samples per pixel per render (default 32)")
     juice.add_argument("--seed", type=integer(0, 2**30), default=0)
-    encoding = juice.add_mutually_exclusive_group()
-    encoding.add_argument("--assume-linear", action="store_true", help="treat 8/16-bit files as linear")
-    encoding.add_argument("--assume-srgb", action="store_true", help="treat float files as sRGB-encoded")
     juice.add_argument("--plot", metavar="FILE.png", help="write the error landscape")
     juice.add_argument("--overwrite", action="store_true", help="allow --plot to replace a file")
     juice.add_argument("--json", action="store_true", help="print JSON on stdout")
@@ -38,9 +33,9 @@ def register(groups: argparse._SubParsersAction) -> None:
 
 
 def run_fit_juice(args: argparse.Namespace) -> int:
-    from scatterlab.compare import Region, load_image
+    from scatterlab.compare import load_image
     from scatterlab.compare.juice_fit import fit_juice, plot_landscape
-    from scatterlab.compare.regions import load_mask, parse_patch
+    from scatterlab.errors import ScatterLabError
     from scatterlab.files import check_writable
     from scatterlab.render.scenes.description import load_json
     from scatterlab.render.scenes.juice_glass import JuiceGlassScene
@@ -52,12 +47,9 @@ def run_fit_juice(args: argparse.Namespace) -> int:
     requested = [p.strip() for p in args.params.split(",") if p.strip()]
     unknown = [p for p in requested if p not in names]
     if unknown or not requested:
-        from scatterlab.errors import ScatterLabError
-
         raise ScatterLabError(f"unknown --params {', '.join(unknown) or '(none)'}; choose from {', '.join(names)}")
-    assume = "linear" if args.assume_linear else "srgb" if args.assume_srgb else "auto"
-    photo = load_image(args.photo, assume=assume)
-    region = Region(patch=parse_patch(args.patch)) if args.patch else Region(mask=load_mask(args.mask))
+    photo = load_image(args.photo, assume=image_encoding(args))
+    region = region_from(args)
     description = load_json(JuiceGlassScene, args.scene) if args.scene else JuiceGlassScene()
     result = fit_juice(photo, region, description=description, parameters=[names[p] for p in requested],
                        method=args.method, width=args.width, spp=args.spp, seed=args.seed, progress=not args.json)
