@@ -209,7 +209,7 @@ def trace_chain(scene: Any, origin: Any, direction: Any, medium: Any, to_surface
 
 @dr.syntax
 def seed_direction(scene: Any, origin: Any, target: Any, target_normal: Any, max_interfaces: int,
-                   active: Any) -> Any:
+                   active: Any) -> tuple[Any, Any]:
     """A seed for Newton's method traced from the emitter: y → x₀ refracted through the interfaces.
 
     The straight line x₀ → y often meets an interface beyond its critical angle (light
@@ -217,7 +217,9 @@ def seed_direction(scene: Any, origin: Any, target: Any, target_normal: Any, max
     medium never reflects totally, so the chain is traced backwards from y towards x₀
     until it passes x₀, and the seed is the reverse of its last direction: for a flat
     interface that chain's parallel twin through x₀ refracts to a point near y.
-    Deterministic in (x₀, y), as the integrator's MIS requires.
+    Deterministic in (x₀, y), as the integrator's MIS requires. Returns (seed, depth): depth
+    is the distance from x₀ to the last interface the reverse chain crossed (to y if none),
+    an estimate of how far the chain runs in x₀'s medium.
     """
     ray = mi.Ray3f(target + 1e-4 * dr.norm(origin.p - target) * target_normal, dr.normalize(origin.p - target))
     going = mi.Bool(active)
@@ -234,7 +236,7 @@ def seed_direction(scene: Any, origin: Any, target: Any, target_normal: Any, max
                   | mi.has_flag(bs.sampled_type, mi.BSDFFlags.Null)) & (bs.pdf > 0)
         crossed[going] = crossed + 1
         ray[going] = si.spawn_ray(si.to_world(bs.wo))
-    return -ray.d
+    return -ray.d, dr.norm(ray.o - origin.p)
 
 
 @dataclass

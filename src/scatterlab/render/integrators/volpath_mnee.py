@@ -60,28 +60,31 @@ def _channel(spectrum: Any, index: Any) -> Any:
     return value
 
 
-#: Chain NEE from a vertex runs with probability min(1, ĉ / this), where ĉ estimates its
-#: contribution from the straight line to the sampled emitter point: 4π × the phase
-#: function's density along it (1 for surfaces) × the transmittance of the vertex's medium
-#: up to the first surface on it, in the medium's clearest channel. Russian roulette on
-#: vertices deep in a medium or facing away from the light, decided before any chain is
-#: traced; the MIS weights include the probability, so it stays unbiased.
+#: Chain NEE from a vertex is attempted with probability q = q_phase · q_depth (Russian
+#: roulette on vertices facing away from the light or deep in their medium, decided in two
+#: stages so that the seed is traced only for the first stage's survivors):
+#: q_phase = min(1, 4π p_phase(x₀ → y) / PHASE_THRESHOLD) along the straight line (1 at
+#: surfaces), q_depth = min(1, exp(−σt,min · depth) / DEPTH_THRESHOLD) with the seed's depth in
+#: the medium's clearest channel. Both are deterministic in (x₀, y), and the MIS weights include
+#: q, so the estimator stays unbiased.
 NEE_CONTRIBUTION_THRESHOLD = 1.0
+DEPTH_THRESHOLD = 0.1
 
 
-def _nee_probability(scene: Any, phase_ctx: Any, medium: Any, ref: Any, wi: Any, at_medium_vertex: Any,
-                     target: Any, active: Any, threshold: float) -> Any:
-    """Probability of attempting chain NEE from ``ref`` towards ``target`` (deterministic in both)."""
-    direction = dr.normalize(target - ref.p)
-    depth = scene.ray_intersect_preliminary(ref.spawn_ray(direction), False, active).t
-    in_medium = active & (medium != None)  # noqa: E711 - Dr.Jit pointer comparison
-    _, sigma_t = medium_coefficients(medium, ref.p, in_medium)
+def _phase_probability(phase_ctx: Any, medium: Any, ref: Any, wi: Any, at_medium_vertex: Any, target: Any,
+                       active: Any, threshold: float) -> Any:
+    """q_phase of the attempt from ``ref`` towards ``target``."""
     mei = dr.zeros(mi.MediumInteraction3f)
     mei.p, mei.wi, mei.sh_frame, mei.medium = ref.p, wi, mi.Frame3f(wi), medium
-    _, phase_pdf = medium.phase_function().eval_pdf(phase_ctx, mei, direction, in_medium & at_medium_vertex)
-    estimate = (dr.exp(-dr.min(sigma_t) * dr.minimum(depth, 1e30))
-                * dr.select(at_medium_vertex, 4.0 * dr.pi * phase_pdf, 1.0))
-    return dr.minimum(1.0, estimate / threshold)
+    in_medium = active & at_medium_vertex & (medium != None)  # noqa: E711 - Dr.Jit pointer comparison
+    _, phase_pdf = medium.phase_function().eval_pdf(phase_ctx, mei, dr.normalize(target - ref.p), in_medium)
+    return dr.select(at_medium_vertex, dr.minimum(1.0, 4.0 * dr.pi * phase_pdf / threshold), 1.0)
+
+
+def _depth_probability(medium: Any, p: Any, depth: Any, active: Any) -> Any:
+    """q_depth of the attempt whose seed runs ``depth`` through the vertex's medium."""
+    _, sigma_t = medium_coefficients(medium, p, active & (medium != None))  # noqa: E711
+    return dr.minimum(1.0, dr.exp(-dr.min(sigma_t) * depth) / DEPTH_THRESHOLD)
 
 
 def _free_flight(sampler: Any, medium: Any, ray: Any, si: Any, channel: Any, active: Any) -> tuple:
@@ -156,8 +159,9 @@ class VolpathMNEE(mi.SamplingIntegrator):
         area_hit = emitting & si.is_valid()
         p_area = _area_density(scene, x0, si, area_hit & chain)
         check = area_hit & chain & (p_area > 0)
-        attempted = _nee_probability(scene, phase_ctx, medium0, x0, x0_wi, x0_in_medium, si.p, check, self.threshold)
-        seed = seed_direction(scene, x0, si.p, si.n, self.max_interfaces, check)
+        seed, depth = seed_direction(scene, x0, si.p, si.n, self.max_interfaces, check)
+        attempted = (_phase_probability(phase_ctx, medium0, x0, x0_wi, x0_in_medium, si.p, check, self.threshold)
+                     * _depth_probability(medium0, x0.p, depth, check))
         verify = solve_chain(scene, x0, seed, si.p, si.n, emitter, medium0, mi.Bool(True), mi.Float(dr.inf),
                              self.max_interfaces, self.newton_iterations, check)
         same = check & verify.found & (dr.dot(verify.direction, w0) > 1.0 - SAME_DIRECTION)
@@ -179,10 +183,13 @@ class VolpathMNEE(mi.SamplingIntegrator):
         to_surface = mi.has_flag(ds.emitter.flags(), mi.EmitterFlags.Surface) & ~ds.delta
         vertex_medium = mi.MediumPtr(medium)
         vertex_medium[rough & si.is_medium_transition()] = si.target_medium(ds.d)
-        attempted = dr.select(to_surface, _nee_probability(scene, phase_ctx, vertex_medium, ref, mei.wi, scatter,
-                                                           ds.p, vertex, self.threshold), 1.0)
-        vertex = vertex & (sampler.next_1d(vertex) < attempted)
-        seed = seed_direction(scene, ref, ds.p, ds.n, self.max_interfaces, vertex & to_surface)
+        phase_stage = dr.select(to_surface, _phase_probability(phase_ctx, vertex_medium, ref, mei.wi, scatter, ds.p,
+                                                               vertex, self.threshold), 1.0)
+        vertex = vertex & (sampler.next_1d(vertex) < phase_stage)
+        seed, depth = seed_direction(scene, ref, ds.p, ds.n, self.max_interfaces, vertex & to_surface)
+        depth_stage = dr.select(to_surface, _depth_probability(vertex_medium, ref.p, depth, vertex), 1.0)
+        vertex = vertex & (sampler.next_1d(vertex) < depth_stage)
+        attempted = phase_stage * depth_stage
         solution = solve_chain(scene, ref, dr.select(to_surface, seed, ds.d), ds.p, ds.n, ds.emitter, vertex_medium,
                                to_surface, ds.dist * (1 - 1e-4), self.max_interfaces, self.newton_iterations, vertex)
         omega, lands = solution.direction, solution.chain
