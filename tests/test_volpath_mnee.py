@@ -59,7 +59,7 @@ def test_the_solver_finds_the_snell_path_through_a_flat_interface(mi):
     target = mi.Point3f(*(y[:, k].astype(np.float32) for k in range(3)))
     normal = mi.Vector3f(0, 0, -1)
     emitter = scene.shapes()[[s.id() for s in scene.shapes()].index("light")].emitter()
-    seed = seed_direction(scene, ref, target, normal, 4, mi.Bool(True))
+    seed, _ = seed_direction(scene, ref, target, normal, 4, mi.Bool(True))
     solution = solve_chain(scene, ref, seed, target, normal, mi.EmitterPtr(emitter), dr.zeros(mi.MediumPtr, n),
                            mi.Bool(True), mi.Float(dr.inf), 4, 8, mi.Bool(True))
     assert np.asarray(solution.found).all()
