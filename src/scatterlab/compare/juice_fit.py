@@ -50,8 +50,9 @@ class JuiceRenderer:
             concentration_g_per_l=float(params.get("concentration", juice.concentration_g_per_l)),
             storage_days=float(params.get("storage_days", juice.storage_days)))
         update_juice(self.scene, scene_optics(described).juice)
-        scale = float(params.get("glass_absorption_scale", self.description.glass.absorption_scale))
-        update_glass_absorption(self.scene, tuple(scale * s for s in CROWN_GLASS_SIGMA_A_PER_M))
+        if "glass_absorption_scale" in params:  # otherwise the glass stays as loaded from the description
+            scale = float(params["glass_absorption_scale"])
+            update_glass_absorption(self.scene, tuple(scale * s for s in CROWN_GLASS_SIGMA_A_PER_M))
         return np.asarray(render(self.scene, spp=self.spp, seed=seed), dtype=np.float64)
 
 
@@ -82,12 +83,10 @@ def fit_juice(photo: np.ndarray, region: Region, *, description: JuiceGlassScene
                               f"choose from {', '.join(JUICE_PARAMETERS)}")
     photo = np.asarray(photo, dtype=np.float64)
     factor = max(1, photo.shape[1] // width)
+    selected = region.select(photo.shape)  # checks the patch or mask against the full photograph
     if region.mask is not None:
-        region.select(photo.shape)  # checks the mask against the full photograph
-        mask = downsample(region.mask[..., None].astype(float), factor)[..., 0] >= 0.5
-        scaled = Region(mask=mask)
+        scaled = Region(mask=downsample(selected[..., None].astype(float), factor)[..., 0] >= 0.5)
     else:
-        region.select(photo.shape)
         scaled = region.scaled(1 / factor, 1 / factor)
     small = downsample(photo, factor)
     scaled.select(small.shape)

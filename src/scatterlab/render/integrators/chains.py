@@ -12,8 +12,9 @@ lands on an emitter. Two pieces make next-event estimation through such chains p
 * :func:`solve_chain` finds ω₀ such that the chain lands on a given emitter point y by
   Newton's method on that map — the shooting form of manifold next-event estimation
   (Walter et al. 2009 "Single scattering in refractive media with triangle mesh
-  boundaries" §4; Hanika et al. 2015). The seed is the straight line x₀→y, and the
-  result is deterministic given (x₀, y), which the integrator relies on for unbiased MIS.
+  boundaries" §4; Hanika et al. 2015). The seed (:func:`seed_direction`) is traced from
+  y towards x₀, and the result is deterministic given (x₀, y), which the integrator
+  relies on for unbiased MIS.
 
 Media along a chain must be homogeneous: their transmittance is evaluated in closed form.
 All functions work on Dr.Jit arrays inside symbolic loops (one lane per path).
@@ -28,7 +29,7 @@ import drjit as dr
 import mitsuba as mi
 
 #: Largest float32 below 1: as the dielectric's lobe sample it selects refraction unless
-#: the Fresnel reflectance is 1 (total internal reflection), which ends the chain.
+#: the Fresnel reflectance is 1 (total internal reflection, see :func:`chain_event`).
 REFRACT_SAMPLE = 0.99999994
 
 #: Newton stops when the landing point is this close to the target, relative to |y − x₀|.
@@ -232,8 +233,8 @@ def seed_direction(scene: Any, origin: Any, target: Any, target_normal: Any, max
         bsdf = si.bsdf(ray)
         going &= ~mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
         bs, _ = bsdf.sample(ctx, si, REFRACT_SAMPLE, mi.Point2f(0.5), going)
-        going &= (mi.has_flag(bs.sampled_type, mi.BSDFFlags.DeltaTransmission)
-                  | mi.has_flag(bs.sampled_type, mi.BSDFFlags.Null)) & (bs.pdf > 0)
+        in_chain, reflects = chain_event(bs)
+        going &= in_chain & ~reflects  # the reverse chain stops at a total internal reflection
         crossed[going] = crossed + 1
         ray[going] = si.spawn_ray(si.to_world(bs.wo))
     return -ray.d, dr.norm(ray.o - origin.p)

@@ -63,11 +63,11 @@ def _channel(spectrum: Any, index: Any) -> Any:
 #: Chain NEE from a vertex is attempted with probability q = q_phase · q_depth (Russian
 #: roulette on vertices facing away from the light or deep in their medium, decided in two
 #: stages so that the seed is traced only for the first stage's survivors):
-#: q_phase = min(1, 4π p_phase(x₀ → y) / PHASE_THRESHOLD) along the straight line (1 at
+#: q_phase = min(1, 4π p_phase(x₀ → y) / nee_threshold) along the straight line (1 at
 #: surfaces), q_depth = min(1, exp(−σt,min · depth) / DEPTH_THRESHOLD) with the seed's depth in
 #: the medium's clearest channel. Both are deterministic in (x₀, y), and the MIS weights include
 #: q, so the estimator stays unbiased.
-NEE_CONTRIBUTION_THRESHOLD = 1.0
+NEE_CONTRIBUTION_THRESHOLD = 1.0  # default of the integrator's ``nee_threshold``
 DEPTH_THRESHOLD = 0.1
 
 
