@@ -5,7 +5,8 @@ import pytest
 
 from scatterlab import ScatterLabError
 from scatterlab.compare import Region
-from scatterlab.compare.fit import NOISE_SEED_PAIRS, CachedRenderer, FitParameter, analysis_by_synthesis, cost
+from scatterlab.compare.fit import NOISE_SEED_PAIRS, CachedRenderer, FitParameter, analysis_by_synthesis
+from scatterlab.compare.fit_cost import block_adjoint, block_means, cost
 
 Y, X = np.mgrid[0:24, 0:32] / 32.0
 
@@ -37,7 +38,8 @@ def test_recovers_parameters_with_noise_and_an_unknown_exposure(truth_a, truth_b
     assert result.estimate["a"] == pytest.approx(truth_a, rel=0.15)
     low, high = result.uncertainty["a"]
     assert low <= result.estimate["a"] <= high and not result.warnings
-    assert result.renders <= 2 * (len(PARAMS[0].grid) * len(PARAMS[1].grid) + 24 + NOISE_SEED_PAIRS)  # two seeds per point
+    # two seeds per point: grid, ≤ 4 Gauss–Newton steps of three points, the noise floor
+    assert result.renders <= 2 * (len(PARAMS[0].grid) * len(PARAMS[1].grid) + 4 * 3 + NOISE_SEED_PAIRS)
 
 
 def test_the_two_seed_cost_removes_the_variance_bias():
@@ -78,3 +80,10 @@ def test_bad_parameters_and_methods():
         FitParameter("a", 1.0, 0.0, (0.5,))
     with pytest.raises(ScatterLabError, match="method"):
         analysis_by_synthesis(noisy_renderer(), scene(1, 1), Region(), PARAMS, method="annealing", progress=False)
+
+
+def test_block_adjoint_is_the_transpose_of_block_averaging():
+    rng = np.random.default_rng(5)
+    mask = rng.random((24, 32)) < 0.7
+    image, values = rng.random((24, 32, 3)), rng.random(block_means(np.zeros((24, 32, 3)), mask, 4).shape)
+    assert np.sum(block_adjoint(values, mask, 4) * image) == pytest.approx(np.sum(values * block_means(image, mask, 4)))

@@ -1,7 +1,10 @@
-"""``scatterlab fit juice``: the fit's mechanics and its handling of bad input.
+"""``scatterlab fit juice``: recovery of production parameters from rendered photographs, and bad input.
 
-Recovery of the production parameters from rendered photographs is not yet reliable
-(docs/notes/analysis-by-synthesis.md), so no recovery test asserts it yet.
+A "photograph" is rendered at parameters drawn at random (fixed generator seed), with 4×
+the fit's samples, another seed, a 1.25× exposure and sensor noise. At the fit's 128 spp
+the measured spread of the concentration estimate over fit seeds is 2–5 % at 1–2 g/l and
+its reported ±2σ interval 5–12 % (docs/notes/analysis-by-synthesis.md), so the issue's
+15 % is ≥ 2.5σ; the interval must also contain the truth.
 """
 
 import json
@@ -12,17 +15,55 @@ import pytest
 from scatterlab import ScatterLabError
 from scatterlab.cli import main
 from scatterlab.compare import Region
+from scatterlab.compare.fit import NOISE_SEED_PAIRS
 from scatterlab.compare.juice_fit import JUICE_PARAMETERS, JuiceRenderer, downsample, fit_juice
 from scatterlab.render.scenes.juice_glass import JuiceGlassScene
 
 pytestmark = pytest.mark.slow
 WIDTH, HEIGHT = 64, 48
-FIT_SPP = 32
-def _photograph(concentration: float, storage_days: float, *, seed: int) -> np.ndarray:
+FIT_SPP = 128
+#: The glass and its shadow on the table, in the 64×48 framing.
+GLASS_AND_SHADOW = Region(patch=(18, 8, 36, 36))
+
+
+def _photograph(description: JuiceGlassScene, *, seed: int, spp: int = 4 * FIT_SPP, params: dict | None = None) -> np.ndarray:
     """A "photograph": more samples and another seed than the fit, 1.25× exposure, sensor noise."""
-    truth = JuiceGlassScene().with_juice(concentration_g_per_l=concentration, storage_days=storage_days)
-    image = JuiceRenderer(truth, width=WIDTH, height=HEIGHT, spp=4 * FIT_SPP)({}, 10_000 + seed)
+    image = JuiceRenderer(description, width=WIDTH, height=HEIGHT, spp=spp)(params or {}, 10_000 + seed)
     return 1.25 * image + np.random.default_rng(seed).normal(0.0, 0.005, image.shape)
+
+
+def test_recovers_concentration_and_storage_from_a_photograph():
+    rng = np.random.default_rng(2026)
+    concentration = float(np.exp(rng.uniform(np.log(0.5), np.log(2.0))))
+    storage_days = float(rng.choice(JUICE_PARAMETERS["storage_days"].grid))
+    truth = JuiceGlassScene().with_juice(concentration_g_per_l=concentration, storage_days=storage_days)
+    result = fit_juice(_photograph(truth, seed=1), GLASS_AND_SHADOW, spp=FIT_SPP, progress=False)
+    assert result.estimate["storage_days"] == storage_days
+    assert result.estimate["concentration"] == pytest.approx(concentration, rel=0.15)
+    low, high = result.uncertainty["concentration"]
+    assert low <= concentration <= high and not result.warnings
+    grid = len(JUICE_PARAMETERS["concentration"].grid) * len(JUICE_PARAMETERS["storage_days"].grid)
+    assert result.renders <= 2 * grid + 4 * 6 + 2 * NOISE_SEED_PAIRS  # grid pairs, ≤ 4 Gauss–Newton steps, noise floor
+
+
+@pytest.mark.parametrize("channel, method", [("glass_sigma_a_red_per_m", "grid+refine"),
+                                             ("glass_sigma_a_blue_per_m", "grid+refine"),
+                                             ("glass_sigma_a_red_per_m", "gradient")])
+def test_recovers_one_channel_of_the_glass_absorption(channel, method):
+    """Both refinements — finite differences, and prbvolpath's reverse-mode gradients."""
+    truth = float(np.random.default_rng(len(channel)).uniform(40.0, 300.0))
+    photo = _photograph(JuiceGlassScene(), seed=2, spp=4 * 64, params={channel: truth})
+    result = fit_juice(photo, GLASS_AND_SHADOW, parameters=(channel,), spp=64, method=method, progress=False)
+    assert result.estimate[channel] == pytest.approx(truth, rel=0.15)
+    low, high = result.uncertainty[channel]
+    assert low <= truth <= high
+
+
+def test_a_landscape_without_information_is_reported_flat():
+    # A patch of plain backdrop far from the glass: nothing there depends on the concentration.
+    photo = _photograph(JuiceGlassScene(), seed=3, spp=64)
+    result = fit_juice(photo, Region(patch=(0, 0, 12, 10)), parameters=("concentration",), spp=16, progress=False)
+    assert any("flat along concentration" in w for w in result.warnings)
 
 
 def test_downsampling_averages_whole_blocks():
@@ -43,7 +84,7 @@ def test_unknown_parameters_are_refused():
 def test_cli_fits_a_rendered_photograph_and_reports_json(tmp_path, capsys):
     from scatterlab.render.io import write_image_pair
 
-    photo = _photograph(0.15, 9.5, seed=3)
+    photo = _photograph(JuiceGlassScene().with_juice(concentration_g_per_l=0.15, storage_days=9.5), seed=3, spp=32)
     write_image_pair(tmp_path / "photo.png", photo.astype(np.float32))
     code = main(["fit", "juice", str(tmp_path / "photo.exr"), "--patch", "26,14,12,20", "--params", "concentration",
                  "--method", "grid", "--spp", "8", "--json", "--plot", str(tmp_path / "landscape.png")])
@@ -51,7 +92,7 @@ def test_cli_fits_a_rendered_photograph_and_reports_json(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert set(out) >= {"estimate", "error", "table"} and "concentration" in out["estimate"]
     assert len(out["table"]) == len(JUICE_PARAMETERS["concentration"].grid)
-    assert all(set(row) == {"concentration", "rmse"} for row in out["table"])
+    assert all(set(row) == {"concentration", "rmse", "cost"} for row in out["table"])
     assert (tmp_path / "landscape.png").stat().st_size > 0
 
 

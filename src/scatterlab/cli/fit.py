@@ -21,8 +21,12 @@ def register(groups: argparse._SubParsersAction) -> None:
     add_image_flags(juice, region_required=True, whose="photograph")
     juice.add_argument("--scene", metavar="FILE.json", help="scene description (default: the built-in juice glass)")
     juice.add_argument("--params", default="concentration,storage-days",
-                       help="comma-separated: concentration, storage-days, glass-absorption (default the first two)")
-    juice.add_argument("--method", choices=("grid", "grid+refine"), default="grid+refine")
+                       help="comma-separated: concentration, storage-days, glass-absorption (a scale of the "
+                            "crown glass's absorption), glass-red, glass-green, glass-blue (one channel's "
+                            "absorption coefficient in 1/m); default the first two")
+    juice.add_argument("--method", choices=("grid", "grid+refine", "gradient"), default="grid+refine",
+                       help="grid scan only; then Gauss–Newton with finite differences (default); or then "
+                            "Newton steps along prbvolpath's gradients (concentration and glass channels)")
     juice.add_argument("--width", type=integer(16, 1024), default=64, help="render width of the fit (default 64)")
     juice.add_argument("--spp", type=integer(1, 65536), default=32, help="samples per pixel per render (default 32)")
     juice.add_argument("--seed", type=integer(0, 2**30), default=0)
@@ -43,7 +47,8 @@ def run_fit_juice(args: argparse.Namespace) -> int:
     if args.plot:
         check_writable(args.plot, overwrite=args.overwrite)
     names = {"concentration": "concentration", "storage-days": "storage_days",
-             "glass-absorption": "glass_absorption_scale"}
+             "glass-absorption": "glass_absorption_scale", "glass-red": "glass_sigma_a_red_per_m",
+             "glass-green": "glass_sigma_a_green_per_m", "glass-blue": "glass_sigma_a_blue_per_m"}
     requested = [p.strip() for p in args.params.split(",") if p.strip()]
     unknown = [p for p in requested if p not in names]
     if unknown or not requested:
@@ -62,13 +67,13 @@ def run_fit_juice(args: argparse.Namespace) -> int:
         json.dump(result.to_dict(), sys.stdout)
         sys.stdout.write("\n")
         return 0
-    keys = [k for k in result.table[0] if k != "rmse"]
-    print("  ".join(f"{k:>22}" for k in keys) + f"  {'rmse':>10}")
+    keys = result.parameter_names
+    print("  ".join(f"{k:>24}" for k in keys) + f"  {'rmse':>10}  {'cost':>10}")
     for row in result.table:
-        print("  ".join(f"{row[k]:>22.4g}" for k in keys) + f"  {row['rmse']:>10.5f}")
+        print("  ".join(f"{row[k]:>24.4g}" for k in keys) + f"  {row['rmse']:>10.5f}  {row['cost']:>10.5f}")
     print()
     for name, value in result.estimate.items():
         low, high = result.uncertainty[name]
-        print(f"{name}: {value:.4g}  (within the noise floor: {low:.4g} – {high:.4g})")
+        print(f"{name}: {value:.4g}  (uncertainty: {low:.4g} – {high:.4g})")
     print(f"error {result.error:.5f}, noise floor {result.noise_floor:.5f}, {result.renders} renders ({result.method})")
     return 0

@@ -1,54 +1,80 @@
 """Analysis by synthesis: find scene parameters whose rendering best matches a photograph.
 
-The renderer is any function ``render(params: dict, seed: int) -> image``. The cost is the
-RMSE over a region between the photograph and the *expected* rendering, after matching
-exposure over the whole image (the photograph's exposure is unknown; the scale is a ratio
-of sums, as the thesis scales its light). Low-sample renders are noisy, and a plain RMSE
-adds their variance to the cost — which grows with scattering and would bias the fit
-towards clear media. Each point is therefore rendered twice with independent seeds and
-the cost is √mean((s·r₁ − p)(s·r₂ − p)), whose expectation is the squared error of the
-mean rendering. Seeds are fixed — common random numbers — so the cost varies smoothly
-with the parameters, and renders are cached. A grid scan (the thesis' Table 2 /
-Fig. 11) is optionally refined with a bounded derivative-free optimiser (scipy).
+The renderer is any function ``render(params: dict, seed: int) -> image``; for the
+``gradient`` method it also offers ``render.cost_gradient(params, seed, names, adjoint) -> (k,)``, the
+derivative of Σ adjoint·image with respect to the named parameters (reverse-mode
+differentiable rendering). Each point is
+rendered with two independent seeds, and the cost (:mod:`scatterlab.compare.fit_cost`)
+estimates the error of the *expected* rendering. Seeds are fixed — common random
+numbers — so the cost varies smoothly with the parameters, and renders are cached.
 
-The result carries an uncertainty: the range of each parameter whose cost lies within
-the noise floor of the best one (how much the cost at the best parameters moves when
-the seeds change). A range spanning most of a parameter's bounds means the landscape
-is flat along it — the parameter is not identifiable from this region — and the result
-says so instead of reporting a falsely precise value.
+1. A grid scan (the thesis' Table 2 / Fig. 4 / Fig. 11) picks the discrete parameters and
+   a starting point: one render pair per point.
+2. ``grid+refine`` and ``gradient`` then refine the continuous parameters by weighted least
+   squares on the mean rendering (:mod:`scatterlab.compare.fit_refine`): Gauss–Newton with
+   Jacobians from central differences, or Newton steps along the renderer's own gradients.
+
+The result carries an uncertainty: after refinement the ±2σ interval of the sandwich
+covariance; for a grid alone the range whose cost lies within the noise floor of the best
+point (how much the cost moves when only the seeds change). An interval spanning most of
+a parameter's bounds means the landscape is flat along it — the parameter is not
+identifiable from this region — and strongly correlated parameters trade off against each
+other; the result says so instead of reporting a falsely precise value.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 import sys
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
 
+from scatterlab.compare.fit_cost import block_adjoint, block_means, cost, exposure_ratio, noise_weights
+from scatterlab.compare.fit_refine import refine
 from scatterlab.compare.regions import Region
 from scatterlab.errors import ScatterLabError
 
 Renderer = Callable[[dict, int], np.ndarray]
+METHODS = ("grid", "grid+refine", "gradient")
 FLAT_FRACTION = 0.5
+#: |correlation| above which two refined parameters are reported as trading off.
+TRADE_OFF_CORRELATION = 0.9
 #: Seed pairs rendered at the estimate to measure the cost's noise floor.
 NOISE_SEED_PAIRS = 4
 
 
 @dataclass(frozen=True)
 class FitParameter:
-    """A parameter to estimate: bounds, the grid to scan, and whether it only takes grid values."""
+    """A parameter to estimate: bounds, the grid to scan, and whether it only takes grid values.
+
+    ``log_scale`` parameters (positive, spanning decades) are refined in log θ.
+    """
 
     name: str
     low: float
     high: float
     grid: tuple[float, ...]
     discrete: bool = False
+    log_scale: bool = False
 
     def __post_init__(self) -> None:
         if not self.low < self.high or not self.grid or any(not self.low <= g <= self.high for g in self.grid):
             raise ScatterLabError(f"parameter {self.name}: need low < high and grid values inside [{self.low}, {self.high}]")
+        if self.log_scale and self.low <= 0:
+            raise ScatterLabError(f"parameter {self.name}: a log-scale parameter needs low > 0")
+
+    def to_unit(self, value: float) -> float:
+        return math.log(value) if self.log_scale else float(value)
+
+    def from_unit(self, unit: float) -> float:
+        return math.exp(unit) if self.log_scale else float(unit)
+
+    def unit_derivative(self, value: float) -> float:
+        """d value / d unit."""
+        return float(value) if self.log_scale else 1.0
 
 
 @dataclass
@@ -62,6 +88,10 @@ class FitResult:
     method: str
     warnings: list[str] = field(default_factory=list)
 
+    @property
+    def parameter_names(self) -> list[str]:
+        return list(self.estimate)
+
     def to_dict(self) -> dict:
         return {"estimate": self.estimate, "error": self.error, "table": self.table,
                 "uncertainty": {k: list(v) for k, v in self.uncertainty.items()}, "noise_floor": self.noise_floor,
@@ -69,7 +99,7 @@ class FitResult:
 
 
 class CachedRenderer:
-    """Memoises renders by (rounded parameters, seed) and counts the real ones."""
+    """Memoises renders by (rounded parameters, seed) and counts the real ones (derivatives included)."""
 
     def __init__(self, render: Renderer) -> None:
         self._render = render
@@ -83,122 +113,136 @@ class CachedRenderer:
             self.renders += 1
         return self._cache[key]
 
-
-def block_means(image: np.ndarray, mask: np.ndarray, block: int) -> np.ndarray:
-    """Means of the masked pixels over ``block``×``block`` tiles, (tiles, 3): averaging before
-    comparing tames the heavy-tailed noise of low-sample volumetric renders."""
-    height, width = mask.shape
-    ty, tx = np.arange(height) // block, np.arange(width) // block
-    tile = (ty[:, None] * (tx.max() + 1) + tx[None, :])[mask]
-    counts = np.bincount(tile)
-    sums = np.stack([np.bincount(tile, weights=image[..., c][mask]) for c in range(3)], axis=1)
-    keep = counts > 0
-    return sums[keep] / counts[keep, None]
-
-
-def exposure_ratio(first: np.ndarray, second: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> float:
-    """Reference / rendering ratio of the sums over ``mask`` (the thesis' exposure scaling)."""
-    return float(reference[mask].sum() / max(0.5 * (first[mask].sum() + second[mask].sum()), 1e-30))
-
-
-def cost(first: np.ndarray, second: np.ndarray, reference: np.ndarray, mask: np.ndarray, *,
-         exposure_mask: np.ndarray | None = None, block: int = 4) -> float:
-    """Noise-free RMSE over the mask (at ``block``-pixel resolution) from two independent renders.
-
-    With ``exposure_mask`` the renders are first scaled to the reference's exposure over those
-    pixels — over the whole image or the background, never over the region being fitted
-    alone, or the scale would absorb the very brightness change the fit must detect.
-    """
-    scale = exposure_ratio(first, second, reference, exposure_mask) if exposure_mask is not None else 1.0
-    a, b, p = (block_means(image, mask, block) for image in (first, second, reference))
-    mse = float(np.mean((scale * a - p) * (scale * b - p)))  # unbiased, so it may dip below 0 by noise
-    return float(np.copysign(np.sqrt(abs(mse)), mse))
+    def cost_gradient(self, params: dict, seed: int, names: Sequence[str], adjoint: np.ndarray) -> np.ndarray:
+        self.renders += 1
+        return np.asarray(self._render.cost_gradient(dict(params), seed, list(names), adjoint), dtype=np.float64)
 
 
 def analysis_by_synthesis(render: Renderer, reference: np.ndarray, region: Region, parameters: Sequence[FitParameter],
                           *, method: str = "grid+refine", seed: int = 0, exposure_region: Region | None = Region(),
-                          max_refine_renders: int = 24, progress: bool = True) -> FitResult:
-    """Grid scan, then (``grid+refine``) bounded refinement of the continuous parameters.
+                          max_refine_iterations: int = 4, block: int = 4, progress: bool = True) -> FitResult:
+    """Grid scan, then (``grid+refine`` / ``gradient``) least-squares refinement of the continuous parameters.
 
     ``exposure_region`` (default: the whole image; None: no exposure matching) is where the
     rendering's exposure is matched to the photograph's before the cost is taken over ``region``.
+    The table lists, per grid point, the plain noise-free ``rmse`` (the thesis' Table 2) and
+    the weighted ``cost`` (:func:`~scatterlab.compare.fit_cost.noise_weights`) the scan ranks by.
     """
-    if method not in ("grid", "grid+refine"):
-        raise ScatterLabError(f"method must be 'grid' or 'grid+refine' here, got {method!r}")
+    if method not in METHODS:
+        raise ScatterLabError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if method == "gradient" and not hasattr(render, "cost_gradient"):
+        raise ScatterLabError("the gradient method needs a differentiable renderer (with cost_gradient)")
     reference = np.asarray(reference, dtype=np.float64)
     mask = region.select(reference.shape)
     exposure_mask = exposure_region.select(reference.shape) if exposure_region is not None else None
     cached = CachedRenderer(render)
     names = [p.name for p in parameters]
 
-    def evaluate(values: dict, base: int = seed) -> float:
-        return cost(cached(values, base), cached(values, base + 1), reference, mask, exposure_mask=exposure_mask)
+    def pair(values: dict, base: int = seed) -> tuple[np.ndarray, np.ndarray]:
+        return cached(values, base), cached(values, base + 1)
 
-    table = []
-    points = list(itertools.product(*(p.grid for p in parameters)))
-    for i, point in enumerate(points):
-        values = dict(zip(names, point))
-        table.append({**values, "rmse": evaluate(values)})
+    points = [dict(zip(names, point)) for point in itertools.product(*(p.grid for p in parameters))]
+    for i, values in enumerate(points):
+        pair(values)
         if progress:
             print(f"\rgrid {i + 1}/{len(points)}", end="", file=sys.stderr, flush=True)
     if progress:
         print(file=sys.stderr)
-    best = min(table, key=lambda row: row["rmse"])
+    weights = noise_weights([pair(values) for values in points], mask, block)
+
+    def evaluate(values: dict, base: int = seed) -> float:
+        return cost(*pair(values, base), reference, mask, exposure_mask=exposure_mask, block=block, weights=weights)
+
+    table = [{**values, "rmse": cost(*pair(values), reference, mask, exposure_mask=exposure_mask, block=block),
+              "cost": evaluate(values)} for values in points]
+    best = min(table, key=lambda row: row["cost"])
     estimate = {n: float(best[n]) for n in names}
-    evaluations = [(dict(estimate), best["rmse"])]
-    if method == "grid+refine":
-        estimate, extra = _refine(evaluate, parameters, estimate, max_refine_renders)
-        evaluations += extra
+    refined = None
+    if method != "grid" and any(not p.discrete for p in parameters):
+        problem = _LeastSquares(pair, cached, reference, mask, exposure_mask, weights, block, seed)
+        refined = refine(problem.residuals, parameters, estimate, max_iterations=max_refine_iterations,
+                         gradients=problem.gradients if method == "gradient" else None)
+        estimate = refined.estimate
     error = evaluate(estimate)
     # How far the cost moves when only the seeds change: the spread over independent seed pairs.
     noise = float(np.std([error] + [evaluate(estimate, seed + 2 * k) for k in range(1, NOISE_SEED_PAIRS)], ddof=1))
-    samples = [({n: row[n] for n in names}, row["rmse"]) for row in table] + evaluations
-    uncertainty, warnings = _uncertainty(parameters, samples, error, noise)
+    samples = [({n: row[n] for n in names}, row["cost"]) for row in table]
+    uncertainty = _noise_floor_ranges(parameters, samples + [(estimate, error)], error + noise)
+    warnings = []
+    if refined is not None:
+        uncertainty.update(refined.interval)
+        if not refined.identifiable:
+            warnings.append("the rendering changes less than its noise near the estimate: more samples per pixel "
+                            "(--spp) or a larger region are needed to refine it")
+        free = [p.name for p in parameters if not p.discrete]
+        for i, j in itertools.combinations(range(len(free)), 2):
+            if abs(refined.correlation[i, j]) >= TRADE_OFF_CORRELATION:
+                warnings.append(f"{free[i]} and {free[j]} trade off (correlation {refined.correlation[i, j]:+.2f}): "
+                                f"this region cannot tell them apart")
+    warnings[:0] = _flat_warnings(parameters, uncertainty)
     return FitResult(estimate, error, table, uncertainty, noise, cached.renders, method, warnings)
 
 
-def _refine(evaluate: Callable[[dict], float], parameters: Sequence[FitParameter], start: dict, budget: int):
-    from scipy import optimize
+@dataclass
+class _LeastSquares:
+    """Weighted residuals √w·(s·rᵢ − p) of each render of a pair, and the gradients of their products."""
 
-    free = [p for p in parameters if not p.discrete]
-    if not free:
-        return start, []
-    seen: list[tuple[dict, float]] = []
+    pair: Callable
+    cached: CachedRenderer
+    reference: np.ndarray
+    mask: np.ndarray
+    exposure_mask: np.ndarray | None
+    weights: np.ndarray
+    block: int
+    seed: int
 
-    def local_bounds(p: FitParameter) -> tuple[float, float]:
-        grid = sorted(p.grid)
-        i = grid.index(start[p.name]) if start[p.name] in grid else None
-        if i is None:
-            return p.low, p.high
-        return (grid[i - 1] if i > 0 else p.low), (grid[i + 1] if i + 1 < len(grid) else p.high)
+    def __post_init__(self) -> None:
+        self.target = block_means(self.reference, self.mask, self.block)
 
-    def f(x: np.ndarray) -> float:
-        values = {**start, **{p.name: float(v) for p, v in zip(free, np.atleast_1d(x))}}
-        e = evaluate(values)
-        seen.append((values, e))
-        return e
+    def _scale(self, first: np.ndarray, second: np.ndarray) -> float:
+        return exposure_ratio(first, second, self.reference, self.exposure_mask) if self.exposure_mask is not None else 1.0
 
-    bounds = [local_bounds(p) for p in free]
-    if len(free) == 1:  # bounded Brent between the best grid point's neighbours
-        low, high = bounds[0]
-        optimize.minimize_scalar(f, bounds=(low, high), method="bounded",
-                                 options={"maxiter": budget, "xatol": 1e-3 * (high - low)})
-    else:
-        optimize.minimize(f, x0=[start[p.name] for p in free], method="Powell", bounds=bounds,
-                          options={"maxfev": budget, "xtol": 1e-3})
-    best_values, _ = min(seen + [(start, evaluate(start))], key=lambda item: item[1])
-    return {k: float(v) for k, v in best_values.items()}, seen
+    def residuals(self, values: dict) -> tuple[np.ndarray, np.ndarray]:
+        first, second = self.pair(values)
+        scale = self._scale(first, second)
+        return tuple((np.sqrt(self.weights) * (scale * block_means(image, self.mask, self.block) - self.target)).ravel()
+                     for image in (first, second))
+
+    def gradients(self, values: dict, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        """Jᵢᵀ r_other for each render i of the pair, by reverse-mode rendering with seed i.
+
+        d(s·rᵢ)/dθ = s·(drᵢ − rᵢ·Σₑdm/Σₑm): the exposure is re-matched at every θ, so the adjoint
+        image also carries a constant over the exposure pixels.
+        """
+        pair = self.pair(values)
+        scale = self._scale(*pair)
+        residuals = self.residuals(values)
+        total = 0.5 * (pair[0] + pair[1])[self.exposure_mask].sum() if self.exposure_mask is not None else None
+        result = []
+        for k, image in enumerate(pair):
+            other = residuals[1 - k].reshape(-1, 3)
+            weighted = np.sqrt(self.weights) * scale * other
+            adjoint = block_adjoint(weighted, self.mask, self.block)
+            if total is not None:
+                adjoint[self.exposure_mask] -= float((weighted * block_means(image, self.mask, self.block)).sum()) / total
+            result.append(self.cached.cost_gradient(values, self.seed + k, names, adjoint))
+        return result[0], result[1]
 
 
-def _uncertainty(parameters: Sequence[FitParameter], samples: list[tuple[dict, float]], error: float, noise: float):
-    threshold = error + noise
-    ranges, warnings = {}, []
+def _noise_floor_ranges(parameters: Sequence[FitParameter], samples: list[tuple[dict, float]], threshold: float):
+    ranges = {}
     for p in parameters:
         within = [values[p.name] for values, e in samples if e <= threshold]
-        low, high = (min(within), max(within)) if within else (p.low, p.high)
-        ranges[p.name] = (float(low), float(high))
-        span = (high - low) / (p.high - p.low)
+        ranges[p.name] = (float(min(within)), float(max(within))) if within else (p.low, p.high)
+    return ranges
+
+
+def _flat_warnings(parameters: Sequence[FitParameter], uncertainty: dict[str, tuple[float, float]]) -> list[str]:
+    warnings = []
+    for p in parameters:
+        low, high = uncertainty[p.name]
+        span = (p.to_unit(high) - p.to_unit(low)) / (p.to_unit(p.high) - p.to_unit(p.low))
         if span >= FLAT_FRACTION:
             warnings.append(f"the error landscape is flat along {p.name}: values {low:g}–{high:g} fit within the "
-                            f"noise floor, so {p.name} is not identifiable from this region")
-    return ranges, warnings
+                            f"noise, so {p.name} is not identifiable from this region")
+    return warnings

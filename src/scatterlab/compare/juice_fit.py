@@ -16,15 +16,21 @@ from scatterlab.compare.fit import FitParameter, FitResult, analysis_by_synthesi
 from scatterlab.compare.regions import Region
 from scatterlab.errors import ScatterLabError
 from scatterlab.materials.apple_juice import STORAGE_DAYS
+from scatterlab.optics import CROWN_GLASS_SIGMA_A_PER_M
 from scatterlab.render.scenes.juice_glass import JuiceGlassScene
 
 #: What ``fit_juice`` can estimate: bounds and the grid scanned (storage periods are the
 #: measured ones of paper I, Table 1; concentrations span the thesis' Fig. 3 range).
 JUICE_PARAMETERS = {
-    "concentration": FitParameter("concentration", 0.02, 4.0, (0.02, 0.05, 0.1, 0.2, 0.35, 0.5, 0.8, 1.2, 2.0, 4.0)),
+    "concentration": FitParameter("concentration", 0.02, 4.0, (0.02, 0.05, 0.1, 0.2, 0.35, 0.5, 0.8, 1.2, 2.0, 4.0),
+                                  log_scale=True),
     "storage_days": FitParameter("storage_days", STORAGE_DAYS[0], STORAGE_DAYS[-1], STORAGE_DAYS, discrete=True),
     "glass_absorption_scale": FitParameter("glass_absorption_scale", 0.0, 400.0, (0.0, 8.0, 25.0, 50.0, 100.0, 200.0, 400.0)),
+    # One channel of the glass's absorption coefficient at a time (paper II, Fig. 11).
+    **{name: FitParameter(name, 0.0, 400.0, (0.0, 25.0, 50.0, 100.0, 200.0, 400.0)) for name in
+       ("glass_sigma_a_red_per_m", "glass_sigma_a_green_per_m", "glass_sigma_a_blue_per_m")},
 }
+GLASS_CHANNELS = ("glass_sigma_a_red_per_m", "glass_sigma_a_green_per_m", "glass_sigma_a_blue_per_m")
 
 
 class JuiceRenderer:
@@ -41,8 +47,13 @@ class JuiceRenderer:
         self.scene = load_scene(description, width=width, height=height, integrator=integrator or DEFAULT_INTEGRATOR)
 
     def __call__(self, params: dict, seed: int) -> np.ndarray:
-        from scatterlab.optics import CROWN_GLASS_SIGMA_A_PER_M
         from scatterlab.render.backend import render
+
+        self._set_point(params)
+        return np.asarray(render(self.scene, spp=self.spp, seed=seed), dtype=np.float64)
+
+    def _set_point(self, params: dict) -> None:
+        """Set the media of the loaded scene to the parameters (the description's values otherwise)."""
         from scatterlab.render.scenes.juice_glass import scene_optics, update_glass_absorption, update_juice
 
         juice = self.description.juice
@@ -50,10 +61,62 @@ class JuiceRenderer:
             concentration_g_per_l=float(params.get("concentration", juice.concentration_g_per_l)),
             storage_days=float(params.get("storage_days", juice.storage_days)))
         update_juice(self.scene, scene_optics(described).juice)
-        if "glass_absorption_scale" in params:  # otherwise the glass stays as loaded from the description
-            scale = float(params["glass_absorption_scale"])
-            update_glass_absorption(self.scene, tuple(scale * s for s in CROWN_GLASS_SIGMA_A_PER_M))
-        return np.asarray(render(self.scene, spp=self.spp, seed=seed), dtype=np.float64)
+        if "glass_absorption_scale" in params or any(c in params for c in GLASS_CHANNELS):
+            # Otherwise the glass stays as loaded from the description.
+            scale = float(params.get("glass_absorption_scale", self.description.glass.absorption_scale))
+            sigma_a = [float(params.get(c, scale * s)) for c, s in zip(GLASS_CHANNELS, CROWN_GLASS_SIGMA_A_PER_M)]
+            update_glass_absorption(self.scene, tuple(sigma_a))
+
+
+    def cost_gradient(self, params: dict, seed: int, names: Sequence[str], adjoint: np.ndarray) -> np.ndarray:
+        """d/dθ Σ adjoint·image for the juice's concentration and the glass's per-channel absorption,
+        by reverse-mode rendering with Mitsuba's ``prbvolpath`` (path replay; Vicini et al. 2021)."""
+        import drjit as dr
+
+        from scatterlab.render.backend import mitsuba
+        from scatterlab.render.scenes.juice_glass import GLASS_MEDIUM, JUICE_MEDIUM, scene_optics
+
+        unsupported = [n for n in names if n != "concentration" and n not in GLASS_CHANNELS]
+        if unsupported:
+            raise ScatterLabError(f"no gradient for {', '.join(unsupported)}")
+        mi = mitsuba()
+        self._set_point(params)  # every medium at the point; the differentiable parts replace them below
+        scene_params = mi.traverse(self.scene)
+        variables = {n: mi.Float(float(params[n])) for n in names}
+        for variable in variables.values():
+            dr.enable_grad(variable)
+
+        def colour(values) -> object:
+            return mi.Color3f(*(float(v) for v in values))
+
+        def set_medium(prefix: str, sigma_s, sigma_a) -> None:
+            sigma_t = sigma_s + sigma_a
+            scene_params[f"{prefix}.sigma_t.value.value"] = sigma_t / float(scene_params[f"{prefix}.scale"])
+            scene_params[f"{prefix}.albedo.value.value"] = dr.select(sigma_t > 0, sigma_s / sigma_t, 0.0)
+
+        if "concentration" in variables:
+            c = float(params["concentration"])
+            juice = self.description.juice
+            at = [scene_optics(self.description.with_juice(concentration_g_per_l=x, storage_days=float(
+                params.get("storage_days", juice.storage_days)))).juice for x in (c, c * 1.01)]
+            slope_s = (at[1].sigma_s_per_m - at[0].sigma_s_per_m) / (0.01 * c)  # σs, σa affine in C (Mie, paper I)
+            slope_a = (at[1].sigma_a_per_m - at[0].sigma_a_per_m) / (0.01 * c)
+            offset = variables["concentration"] - c
+            set_medium(JUICE_MEDIUM, colour(at[0].sigma_s_per_m) + offset * colour(slope_s),
+                       colour(at[0].sigma_a_per_m) + offset * colour(slope_a))
+        if any(n in variables for n in GLASS_CHANNELS):
+            scale = float(params.get("glass_absorption_scale", self.description.glass.absorption_scale))
+            channels = [variables.get(n, mi.Float(float(params.get(n, scale * s))))
+                        for n, s in zip(GLASS_CHANNELS, CROWN_GLASS_SIGMA_A_PER_M)]
+            set_medium(GLASS_MEDIUM, colour((0.0, 0.0, 0.0)), mi.Color3f(*channels))
+        scene_params.update()
+        integrator = mi.load_dict({"type": "prbvolpath", "max_depth": 256, "rr_depth": 5})
+        image = mi.render(self.scene, scene_params, integrator=integrator, spp=self.spp, seed=seed,
+                          seed_grad=seed + 7919)
+        dr.backward(dr.sum(image * mi.TensorXf(np.asarray(adjoint, np.float32)), axis=None))
+        gradient = np.array([float(dr.grad(variables[n])[0]) for n in names])
+        self._set_point(params)  # back to opaque, non-differentiable media for the next primal render
+        return gradient
 
 
 def downsample(image: np.ndarray, factor: int) -> np.ndarray:
@@ -101,19 +164,21 @@ def plot_landscape(result: FitResult, path, *, overwrite: bool = False):
     """Cost against the first parameter, one line per value of the second (the thesis' Table 2 / Fig. 4)."""
     from scatterlab.plotting import pyplot, save_figure
 
-    names = [k for k in result.table[0] if k != "rmse"]
+    names = result.parameter_names
     fig, ax = pyplot().subplots(figsize=(6.2, 4.2), constrained_layout=True)
     first = names[0]
     groups = sorted({row[names[1]] for row in result.table}) if len(names) > 1 else [None]
     for value in groups:
         rows = sorted((r for r in result.table if value is None or r[names[1]] == value), key=lambda r: r[first])
         label = f"{names[1]} = {value:g}" if value is not None else None
-        ax.plot([r[first] for r in rows], [r["rmse"] for r in rows], "o-", label=label)
+        ax.plot([r[first] for r in rows], [r["cost"] for r in rows], "o-", label=label)
     ax.axhline(result.error + result.noise_floor, color="grey", ls=":", label="best + noise floor")
     ax.axvline(result.estimate[first], color="k", lw=0.8)
     if first == "concentration":
         ax.set_xscale("log")
+    if first in result.uncertainty:
+        ax.axvspan(*result.uncertainty[first], color="k", alpha=0.08, label="uncertainty")
     ax.set_xlabel(first)
-    ax.set_ylabel("RMSE over the patch (noise-free estimate)")
+    ax.set_ylabel("weighted RMSE over the region (noise-free estimate)")
     ax.legend(fontsize=8)
     return save_figure(fig, path, overwrite=overwrite)

@@ -1,0 +1,116 @@
+"""Refinement of the continuous fit parameters: Gauss–Newton on the mean rendering.
+
+Minimising the two-sample cost directly is inefficient: near the optimum its change is
+second order in the parameters while the product of two renders' noise is not, so noise
+moves the minimum far. The efficient estimator fits the *linear* change of the rendering:
+weighted residuals r = √w·(s·m(θ) − p) and their Jacobian J, from central differences under
+common random numbers (the same seeds on both sides), give the step
+Δ = −(JᵀJ)⁻¹ Jᵀr.
+
+Two renders' paths diverge chaotically when a medium changes, so the residual is rough
+at small steps and a plain JᵀJ is inflated by the Jacobian's own noise (which would shrink
+every step towards the start — errors-in-variables attenuation). Both renders of a pair
+therefore give a Jacobian each, J₁ and J₂ with independent noise, and the step uses the
+unbiased ½(J₁ᵀJ₂ + J₂ᵀJ₁) (the same device as the two-sample cost). No line search: a
+trust region that compares sums of squares would reject good steps on the rough residual.
+
+The uncertainty is the sandwich covariance A⁻¹ Jᵀdiag(r²)J A⁻¹ (White 1980), whose squared
+residuals hold the noise of the photograph and of the renders and any misfit of the model,
+so an estimate is never reported more precisely than the data allow.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+#: Central-difference step, as a fraction of the median spacing of a parameter's grid.
+DIFFERENCE_STEP = 0.5
+#: Coverage of the reported interval: ±2 standard errors (≈ 95 %).
+INTERVAL_SIGMAS = 2.0
+#: A step is clipped to this many difference steps (one grid spacing).
+MAX_STEP = 2.0
+#: Iteration stops once every step is below this fraction of its standard error.
+CONVERGED_SIGMAS = 0.5
+
+#: values → the weighted residual vector of each render of the pair.
+Residuals = Callable[[dict], tuple[np.ndarray, np.ndarray]]
+#: (values, names) → Jᵢᵀ r_other for each render of the pair (reverse-mode differentiable rendering).
+Gradients = Callable[[dict, Sequence[str]], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class Refinement:
+    estimate: dict[str, float]
+    interval: dict[str, tuple[float, float]]
+    correlation: np.ndarray
+    iterations: int
+    identifiable: bool
+
+
+def refine(residuals: Residuals, parameters: Sequence, start: dict, *, gradients: Gradients | None = None, max_iterations: int = 4) -> Refinement:
+    """Gauss–Newton refinement of the non-discrete ``parameters`` from ``start`` (the others held).
+
+    With ``gradients`` (reverse-mode derivatives of the cost, which give no Jacobian) the
+    curvature JᵀJ and the covariance come from one central difference at the start and every
+    step takes the gradient of the cost at its point: Newton steps with a fixed Hessian.
+    """
+    free = [p for p in parameters if not p.discrete]
+    steps = np.array([DIFFERENCE_STEP * float(np.median(np.diff(sorted(p.to_unit(g) for g in p.grid))))
+                      for p in free])
+    low = np.array([p.to_unit(p.low) for p in free])
+    high = np.array([p.to_unit(p.high) for p in free])
+
+    def values_at(u: np.ndarray) -> dict:
+        return {**start, **{p.name: p.from_unit(float(x)) for p, x in zip(free, u)}}
+
+    def unit_jacobians(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each render's Jacobian by central differences under common random numbers."""
+        columns: list[list[np.ndarray]] = [[], []]
+        for k, h in enumerate(steps):
+            up, down = min(u[k] + h, high[k]), max(u[k] - h, low[k])  # one-sided at a bound
+            (a_up, b_up), (a_down, b_down) = residuals(values_at(_with(u, k, up))), residuals(values_at(_with(u, k, down)))
+            columns[0].append((a_up - a_down) / (up - down))
+            columns[1].append((b_up - b_down) / (up - down))
+        return np.stack(columns[0], axis=1), np.stack(columns[1], axis=1)
+
+    u = np.clip([p.to_unit(start[p.name]) for p in free], low, high)
+    covariance, identifiable = np.diag(((high - low) / 2) ** 2), False
+    fixed = unit_jacobians(u) if gradients is not None else None
+    for iteration in range(1, max_iterations + 1):
+        first, second = residuals(values_at(u))
+        r = 0.5 * (first + second)
+        j1, j2 = fixed or unit_jacobians(u)
+        J = 0.5 * (j1 + j2)
+        A = 0.5 * (j1.T @ j2 + j2.T @ j1)
+        if np.any(np.linalg.eigvalsh(A) <= 0):  # the rendering's change is below its noise: no information
+            covariance, identifiable = np.diag(((high - low) / 2) ** 2), False
+            break
+        identifiable = True
+        bread = np.linalg.inv(A)
+        covariance = bread @ (J.T * r**2) @ J @ bread
+        sigma = np.sqrt(np.diag(covariance))
+        if gradients is None:
+            gradient = J.T @ r
+        else:
+            values = values_at(u)
+            chain = np.array([p.unit_derivative(values[p.name]) for p in free])  # d value / d unit
+            gradient = 0.5 * sum(gradients(values, [p.name for p in free])) * chain
+        step = np.clip(-bread @ gradient, -MAX_STEP * steps, MAX_STEP * steps)
+        u = np.clip(u + step, low, high)
+        if np.all(np.abs(step) < CONVERGED_SIGMAS * sigma):
+            break
+    sigma = np.sqrt(np.maximum(np.diag(covariance), 0.0))
+    correlation = covariance / np.maximum(np.outer(sigma, sigma), 1e-300)
+    interval = {p.name: (p.from_unit(max(x - INTERVAL_SIGMAS * s, lo)), p.from_unit(min(x + INTERVAL_SIGMAS * s, hi)))
+                for p, x, s, lo, hi in zip(free, u, sigma, low, high)}
+    estimate = {k: float(v) for k, v in values_at(u).items()}
+    return Refinement(estimate, interval, correlation, iteration, identifiable)
+
+
+def _with(u: np.ndarray, k: int, value: float) -> np.ndarray:
+    changed = np.array(u, dtype=float)
+    changed[k] = value
+    return changed
