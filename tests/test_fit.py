@@ -60,7 +60,7 @@ def test_flat_directions_are_reported_not_hidden():
     def render(params, seed):
         return noisy_renderer()({"a": params["a"], "b": 1.0}, seed)  # ignores "c"
 
-    params = [FitParameter("a", 0.0, 4.0, (0.0, 1.0, 2.0)), FitParameter("c", 0.0, 10.0, (0.0, 5.0, 10.0))]
+    params = [FitParameter("a", 0.0, 4.0, (0.0, 0.5, 1.0, 1.5, 2.0)), FitParameter("c", 0.0, 10.0, (0.0, 5.0, 10.0))]
     result = analysis_by_synthesis(render, photo, Region(), params, method="grid", progress=False)
     assert any("flat along c" in w for w in result.warnings)
     assert not any("flat along a" in w for w in result.warnings)
@@ -87,3 +87,59 @@ def test_block_adjoint_is_the_transpose_of_block_averaging():
     mask = rng.random((24, 32)) < 0.7
     image, values = rng.random((24, 32, 3)), rng.random(block_means(np.zeros((24, 32, 3)), mask, 4).shape)
     assert np.sum(block_adjoint(values, mask, 4) * image) == pytest.approx(np.sum(values * block_means(image, mask, 4)))
+
+
+class DifferentiableRenderer:
+    """The noisy renderer plus reverse-mode gradients of Σ adjoint·image in "a", with optional extra noise."""
+
+    def __init__(self, gradient_noise: float) -> None:
+        self.gradient_noise = gradient_noise
+        self.render = noisy_renderer()
+
+    def __call__(self, params, seed):
+        return self.render(params, seed)
+
+    def cost_gradient(self, params, seed, names, adjoint):
+        assert names == ["a"]
+        a, b, h = params["a"], params.get("b", 1.0), 1e-5
+        derivative = (scene(a + h, b) - scene(a - h, b)) / (2 * h)
+        return np.array([np.sum(derivative * adjoint) + self.gradient_noise * np.random.default_rng(seed).normal()])
+
+
+def test_gradient_refinement_recovers_with_exact_gradients():
+    photo = 1.4 * scene(1.3, 1.0) + np.random.default_rng(99).normal(0, 0.01, (24, 32, 3))
+    result = analysis_by_synthesis(DifferentiableRenderer(0.0), photo, Region(patch=(2, 2, 28, 20)), PARAMS,
+                                   method="gradient", progress=False)
+    assert result.estimate["b"] == 1.0 and result.estimate["a"] == pytest.approx(1.3, rel=0.15)
+    low, high = result.uncertainty["a"]
+    assert low <= 1.3 <= high
+
+
+def test_noisy_gradients_widen_the_interval_or_are_refused():
+    # Gradient noise far above the signal: the result must not be a falsely precise wrong value.
+    photo = 1.4 * scene(1.3, 1.0) + np.random.default_rng(99).normal(0, 0.01, (24, 32, 3))
+    result = analysis_by_synthesis(DifferentiableRenderer(50.0), photo, Region(patch=(2, 2, 28, 20)), PARAMS,
+                                   method="gradient", progress=False)
+    low, high = result.uncertainty["a"]
+    assert low <= 1.3 <= high
+    assert result.warnings  # too noisy, or flat
+
+
+def test_gradient_method_needs_a_differentiable_renderer():
+    with pytest.raises(ScatterLabError, match="differentiable"):
+        analysis_by_synthesis(noisy_renderer(), scene(1, 1), Region(), PARAMS, method="gradient", progress=False)
+
+
+def test_parameters_that_trade_off_are_reported():
+    # Two absorbers seen only through their sum (plus a faint trace of one): like absorption in the glass
+    # and in the juice.
+    def render(params, seed):
+        total = params["a"] + params["c"]
+        clean = scene(total, 1.0) + 0.02 * params["c"] * X[..., None]
+        return clean + np.random.default_rng(seed).normal(0, 0.01, clean.shape)
+
+    params = [FitParameter("a", 0.0, 2.0, (0.0, 0.5, 1.0, 1.5, 2.0)), FitParameter("c", 0.0, 2.0, (0.0, 0.5, 1.0, 1.5, 2.0))]
+    photo = scene(1.5, 1.0) + 0.02 * 0.5 * X[..., None]
+    result = analysis_by_synthesis(render, photo, Region(), params, progress=False)
+    assert any("a and c trade off" in w for w in result.warnings)
+    assert result.estimate["a"] + result.estimate["c"] == pytest.approx(1.5, rel=0.1)

@@ -1,10 +1,10 @@
 """``scatterlab fit juice``: recovery of production parameters from rendered photographs, and bad input.
 
 A "photograph" is rendered at parameters drawn at random (fixed generator seed), with 4×
-the fit's samples, another seed, a 1.25× exposure and sensor noise. At the fit's 128 spp
-the measured spread of the concentration estimate over fit seeds is 2–5 % at 1–2 g/l and
-its reported ±2σ interval 5–12 % (docs/notes/analysis-by-synthesis.md), so the issue's
-15 % is ≥ 2.5σ; the interval must also contain the truth.
+the fit's samples, another seed, a 1.25× exposure and sensor noise. With the box pixel
+filter the refined concentration's standard error is ≈ 9 % at 128 spp
+(benchmarks/RESULTS.md), ≈ 7 % at the test's 192 spp, so the issue's 15 % is ≥ 2σ; the
+reported ±2σ interval must also contain the truth.
 """
 
 import json
@@ -21,7 +21,7 @@ from scatterlab.render.scenes.juice_glass import JuiceGlassScene
 
 pytestmark = pytest.mark.slow
 WIDTH, HEIGHT = 64, 48
-FIT_SPP = 128
+FIT_SPP = 192
 #: The glass and its shadow on the table, in the 64×48 framing.
 GLASS_AND_SHADOW = Region(patch=(18, 8, 36, 36))
 
@@ -74,6 +74,13 @@ def test_downsampling_averages_whole_blocks():
     assert np.allclose(small[4, 3], image[8:10, 6:8].mean(axis=(0, 1)))
     with pytest.raises(ScatterLabError, match="smaller than one"):
         downsample(image[:1], 2)
+
+
+def test_unknown_pixel_filters_are_refused():
+    from scatterlab.render.scenes.juice_glass import load_scene
+
+    with pytest.raises(ScatterLabError, match="unknown pixel filter"):
+        load_scene(JuiceGlassScene(), width=8, height=6, pixel_filter="mitchell")
 
 
 def test_unknown_parameters_are_refused():

@@ -42,6 +42,8 @@ METHODS = ("grid", "grid+refine", "gradient")
 FLAT_FRACTION = 0.5
 #: |correlation| above which two refined parameters are reported as trading off.
 TRADE_OFF_CORRELATION = 0.9
+#: A refined estimate whose cost exceeds the best grid point's by this many noise floors has diverged.
+DIVERGED_NOISE_FLOORS = 3.0
 #: Seed pairs rendered at the estimate to measure the cost's noise floor.
 NOISE_SEED_PAIRS = 4
 
@@ -163,12 +165,16 @@ def analysis_by_synthesis(render: Renderer, reference: np.ndarray, region: Regio
         refined = refine(problem.residuals, parameters, estimate, max_iterations=max_refine_iterations,
                          gradients=problem.gradients if method == "gradient" else None)
         estimate = refined.estimate
-    error = evaluate(estimate)
-    # How far the cost moves when only the seeds change: the spread over independent seed pairs.
-    noise = float(np.std([error] + [evaluate(estimate, seed + 2 * k) for k in range(1, NOISE_SEED_PAIRS)], ddof=1))
+    error, noise = _error_and_noise_floor(evaluate, estimate, seed)
+    warnings = []
+    if refined is not None and error > best["cost"] + DIVERGED_NOISE_FLOORS * noise:
+        warnings.append(f"the {method} refinement ended at a clearly worse point ({_describe(estimate)}, cost "
+                        f"{error:.4g} against {best['cost']:.4g}): kept the best grid point; the derivatives are "
+                        f"too noisy at this sample count")
+        estimate, refined = {n: float(best[n]) for n in names}, None
+        error, noise = _error_and_noise_floor(evaluate, estimate, seed)
     samples = [({n: row[n] for n in names}, row["cost"]) for row in table]
     uncertainty = _noise_floor_ranges(parameters, samples + [(estimate, error)], error + noise)
-    warnings = []
     if refined is not None:
         uncertainty.update(refined.interval)
         if not refined.identifiable:
@@ -179,7 +185,7 @@ def analysis_by_synthesis(render: Renderer, reference: np.ndarray, region: Regio
             if abs(refined.correlation[i, j]) >= TRADE_OFF_CORRELATION:
                 warnings.append(f"{free[i]} and {free[j]} trade off (correlation {refined.correlation[i, j]:+.2f}): "
                                 f"this region cannot tell them apart")
-    warnings[:0] = _flat_warnings(parameters, uncertainty)
+    warnings = _flat_warnings(parameters, uncertainty) + warnings
     return FitResult(estimate, error, table, uncertainty, noise, cached.renders, method, warnings)
 
 
@@ -229,11 +235,31 @@ class _LeastSquares:
         return result[0], result[1]
 
 
+def _error_and_noise_floor(evaluate: Callable[[dict, int], float], estimate: dict, seed: int) -> tuple[float, float]:
+    """The cost at the estimate, and how far it moves when only the seeds change (spread over seed pairs)."""
+    error = evaluate(estimate, seed)
+    others = [evaluate(estimate, seed + 2 * k) for k in range(1, NOISE_SEED_PAIRS)]
+    return error, float(np.std([error] + others, ddof=1))
+
+
+def _describe(values: dict) -> str:
+    return ", ".join(f"{k} = {v:.4g}" for k, v in values.items())
+
+
 def _noise_floor_ranges(parameters: Sequence[FitParameter], samples: list[tuple[dict, float]], threshold: float):
+    """Per parameter, the values whose cost lies within the threshold — for a continuous parameter widened to
+    the next grid values outside them, since the grid cannot say where between them the landscape rises."""
     ranges = {}
     for p in parameters:
         within = [values[p.name] for values, e in samples if e <= threshold]
-        ranges[p.name] = (float(min(within)), float(max(within))) if within else (p.low, p.high)
+        if not within:
+            ranges[p.name] = (p.low, p.high)
+            continue
+        low, high = min(within), max(within)
+        if not p.discrete:
+            low = max([g for g in p.grid if g < low], default=p.low)
+            high = min([g for g in p.grid if g > high], default=p.high)
+        ranges[p.name] = (float(low), float(high))
     return ranges
 
 

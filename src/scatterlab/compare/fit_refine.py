@@ -34,6 +34,8 @@ INTERVAL_SIGMAS = 2.0
 MAX_STEP = 2.0
 #: Iteration stops once every step is below this fraction of its standard error.
 CONVERGED_SIGMAS = 0.5
+#: The gradient method measures its gradients' noise over at least this many steps.
+MIN_GRADIENT_STEPS = 3
 
 #: values → the weighted residual vector of each render of the pair.
 Residuals = Callable[[dict], tuple[np.ndarray, np.ndarray]]
@@ -54,9 +56,16 @@ def refine(residuals: Residuals, parameters: Sequence, start: dict, *, gradients
     """Gauss–Newton refinement of the non-discrete ``parameters`` from ``start`` (the others held).
 
     With ``gradients`` (reverse-mode derivatives of the cost, which give no Jacobian) the
-    curvature JᵀJ and the covariance come from one central difference at the start and every
-    step takes the gradient of the cost at its point: Newton steps with a fixed Hessian.
+    curvature JᵀJ comes from one central difference at the start and every step takes the
+    gradient of the cost at its point: Newton steps with a fixed Hessian. The two renders'
+    gradients are independent, so half their difference measures the gradient's own noise;
+    its mean square over at least ``MIN_GRADIENT_STEPS`` iterations, inflated by the
+    Student-t factor of so few samples, is added to the covariance's meat (conservatively:
+    it also holds the residuals' share), so a noisy gradient widens the interval instead of
+    hiding in it.
     """
+    from scipy import stats
+
     free = [p for p in parameters if not p.discrete]
     steps = np.array([DIFFERENCE_STEP * float(np.median(np.diff(sorted(p.to_unit(g) for g in p.grid))))
                       for p in free])
@@ -79,6 +88,7 @@ def refine(residuals: Residuals, parameters: Sequence, start: dict, *, gradients
     u = np.clip([p.to_unit(start[p.name]) for p in free], low, high)
     covariance, identifiable = np.diag(((high - low) / 2) ** 2), False
     fixed = unit_jacobians(u) if gradients is not None else None
+    gradient_noise = np.zeros((len(free), len(free)))
     for iteration in range(1, max_iterations + 1):
         first, second = residuals(values_at(u))
         r = 0.5 * (first + second)
@@ -90,17 +100,23 @@ def refine(residuals: Residuals, parameters: Sequence, start: dict, *, gradients
             break
         identifiable = True
         bread = np.linalg.inv(A)
-        covariance = bread @ (J.T * r**2) @ J @ bread
-        sigma = np.sqrt(np.diag(covariance))
+        meat = (J.T * r**2) @ J
         if gradients is None:
             gradient = J.T @ r
         else:
             values = values_at(u)
             chain = np.array([p.unit_derivative(values[p.name]) for p in free])  # d value / d unit
-            gradient = 0.5 * sum(gradients(values, [p.name for p in free])) * chain
+            g1, g2 = (g * chain for g in gradients(values, [p.name for p in free]))
+            gradient, spread = 0.5 * (g1 + g2), 0.5 * (g1 - g2)
+            gradient_noise += (np.outer(spread, spread) - gradient_noise) / iteration  # running mean
+            small_sample = (stats.t.ppf(0.975, iteration) / stats.norm.ppf(0.975)) ** 2
+            meat = meat + small_sample * gradient_noise
+        covariance = bread @ meat @ bread
+        sigma = np.sqrt(np.diag(covariance))
         step = np.clip(-bread @ gradient, -MAX_STEP * steps, MAX_STEP * steps)
         u = np.clip(u + step, low, high)
-        if np.all(np.abs(step) < CONVERGED_SIGMAS * sigma):
+        enough = gradients is None or iteration >= MIN_GRADIENT_STEPS
+        if enough and np.all(np.abs(step) < CONVERGED_SIGMAS * sigma):
             break
     sigma = np.sqrt(np.maximum(np.diag(covariance), 0.0))
     correlation = covariance / np.maximum(np.outer(sigma, sigma), 1e-300)

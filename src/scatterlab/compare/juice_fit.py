@@ -37,14 +37,15 @@ class JuiceRenderer:
     """``render(params, seed) → image`` for :func:`analysis_by_synthesis` on the juice glass."""
 
     def __init__(self, description: JuiceGlassScene, *, width: int, height: int, spp: int,
-                 integrator: str | None = None) -> None:
+                 integrator: str | None = None, pixel_filter: str = "box") -> None:
         from scatterlab.render.integrators import DEFAULT_INTEGRATOR
         from scatterlab.render.scenes.juice_glass import load_scene
 
         if spp < 1:
             raise ScatterLabError(f"samples per pixel must be ≥ 1, got {spp}")
         self.description, self.spp = description, spp
-        self.scene = load_scene(description, width=width, height=height, integrator=integrator or DEFAULT_INTEGRATOR)
+        self.scene = load_scene(description, width=width, height=height, integrator=integrator or DEFAULT_INTEGRATOR,
+                                pixel_filter=pixel_filter)
 
     def __call__(self, params: dict, seed: int) -> np.ndarray:
         from scatterlab.render.backend import render

@@ -248,7 +248,7 @@ def _orbit(target: np.ndarray, distance: float, elevation_deg: float, azimuth_de
     return target + distance * np.array([math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el)])
 
 
-def _sensor_dict(camera: CameraSpec, width: int, height: int) -> dict:
+def _sensor_dict(camera: CameraSpec, width: int, height: int, pixel_filter: str = "gaussian") -> dict:
     """The perspective camera with its film (Mitsuba dictionary)."""
     return {
         "type": "perspective",
@@ -257,19 +257,28 @@ def _sensor_dict(camera: CameraSpec, width: int, height: int) -> dict:
         "near_clip": 1e-3,
         "to_world": camera_transform(camera),
         "film": {"type": "hdrfilm", "width": int(width), "height": int(height), "pixel_format": "rgb",
-                 "rfilter": {"type": "gaussian"}},
+                 "rfilter": {"type": pixel_filter}},
         "sampler": {"type": "independent", "sample_count": 4},
     }
 
 
+#: Reconstruction filters: ``gaussian`` for pictures; ``box`` where every pixel must be an unbiased
+#: mean of its own samples (a filter spanning pixels makes each a ratio of weighted sums, biased by
+#: O(1/spp) at edges — which moves analysis-by-synthesis fits between sample counts).
+PIXEL_FILTERS = ("gaussian", "box")
+
+
 def scene_dict(description: JuiceGlassScene, optics: SceneOptics, *, width: int, height: int,
-               integrator: str = DEFAULT_INTEGRATOR, max_depth: int = 256, variant: str | None = None) -> dict:
+               integrator: str = DEFAULT_INTEGRATOR, max_depth: int = 256, variant: str | None = None,
+               pixel_filter: str = "gaussian") -> dict:
     """The Mitsuba scene dictionary (meshes and media already instantiated)."""
     from scatterlab.render.backend import mitsuba
     from scatterlab.render.shapes import mitsuba_mesh
 
     if integrator not in INTEGRATORS:
         raise ScatterLabError(f"unknown integrator {integrator!r}; choose one of {', '.join(INTEGRATORS)}")
+    if pixel_filter not in PIXEL_FILTERS:
+        raise ScatterLabError(f"unknown pixel filter {pixel_filter!r}; choose one of {', '.join(PIXEL_FILTERS)}")
     mi = mitsuba(variant)
     T = mi.ScalarTransform4f
     glass_medium = _medium(mi, np.zeros(3), np.asarray(optics.glass_sigma_a_per_m), 0.0)
@@ -297,7 +306,7 @@ def scene_dict(description: JuiceGlassScene, optics: SceneOptics, *, width: int,
     return {
         "type": "scene",
         "integrator": {"type": integrator, "max_depth": int(max_depth)},
-        "sensor": _sensor_dict(camera, width, height),
+        "sensor": _sensor_dict(camera, width, height, pixel_filter),
         "table": {"type": "rectangle", "to_world": T().scale([1.0, 1.0, 1.0]),
                   "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [studio.table_albedo] * 3}}},
         "backdrop": {"type": "rectangle",
@@ -317,14 +326,16 @@ JUICE_INTERFACES = ("glass_juice", "juice_air")
 
 
 def load_scene(description: JuiceGlassScene, *, width: int = 400, height: int = 300, optics: SceneOptics | None = None,
-               integrator: str = DEFAULT_INTEGRATOR, max_depth: int = 256, variant: str | None = None) -> Any:
+               integrator: str = DEFAULT_INTEGRATOR, max_depth: int = 256, variant: str | None = None,
+               pixel_filter: str = "gaussian") -> Any:
     """Build the Mitsuba scene for ``description`` (optics from the models unless given)."""
     from scatterlab.render.backend import mitsuba
 
     mi = mitsuba(variant)
     optics = optics or scene_optics(description)
     return mi.load_dict(scene_dict(description, optics, width=width, height=height,
-                                   integrator=integrator, max_depth=max_depth, variant=variant))
+                                   integrator=integrator, max_depth=max_depth, variant=variant,
+                                   pixel_filter=pixel_filter))
 
 
 def _opaque(mi, value):
