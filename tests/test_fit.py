@@ -143,3 +143,19 @@ def test_parameters_that_trade_off_are_reported():
     result = analysis_by_synthesis(render, photo, Region(), params, progress=False)
     assert any("a and c trade off" in w for w in result.warnings)
     assert result.estimate["a"] + result.estimate["c"] == pytest.approx(1.5, rel=0.1)
+
+
+def test_an_interrupted_scan_returns_the_points_done():
+    import signal
+
+    calls = []
+
+    def render(params, seed):
+        calls.append(seed)
+        if len(calls) == 3:  # Ctrl-C while the second point renders
+            signal.raise_signal(signal.SIGINT)
+        return noisy_renderer()(params, seed)
+
+    result = analysis_by_synthesis(render, scene(1.0, 1.0), Region(), PARAMS, progress=False)
+    assert len(result.table) == 2 and result.method == "grid+refine"
+    assert any("interrupted after 2 grid points" in w for w in result.warnings)

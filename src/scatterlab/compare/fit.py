@@ -143,13 +143,9 @@ def analysis_by_synthesis(render: Renderer, reference: np.ndarray, region: Regio
     def pair(values: dict, base: int = seed) -> tuple[np.ndarray, np.ndarray]:
         return cached(values, base), cached(values, base + 1)
 
-    points = [dict(zip(names, point)) for point in itertools.product(*(p.grid for p in parameters))]
-    for i, values in enumerate(points):
-        pair(values)
-        if progress:
-            print(f"\rgrid {i + 1}/{len(points)}", end="", file=sys.stderr, flush=True)
-    if progress:
-        print(file=sys.stderr)
+    points = _scan(pair, [dict(zip(names, point)) for point in itertools.product(*(p.grid for p in parameters))],
+                   progress)
+    interrupted = len(points) < math.prod(len(p.grid) for p in parameters)
     weights = noise_weights([pair(values) for values in points], mask, block)
 
     def evaluate(values: dict, base: int = seed) -> float:
@@ -160,8 +156,10 @@ def analysis_by_synthesis(render: Renderer, reference: np.ndarray, region: Regio
     best = min(table, key=lambda row: row["cost"])
     estimate = {n: float(best[n]) for n in names}
     refined = None
-    if method != "grid" and any(not p.discrete for p in parameters):
+    if method != "grid" and not interrupted and any(not p.discrete for p in parameters):
         problem = _LeastSquares(pair, cached, reference, mask, exposure_mask, weights, block, seed)
+        if progress:
+            print(f"refining ({method}, ≤ {max_refine_iterations} steps) …", file=sys.stderr, flush=True)
         refined = refine(problem.residuals, parameters, estimate, max_iterations=max_refine_iterations,
                          gradients=problem.gradients if method == "gradient" else None)
         estimate = refined.estimate
@@ -185,6 +183,9 @@ def analysis_by_synthesis(render: Renderer, reference: np.ndarray, region: Regio
             if abs(refined.correlation[i, j]) >= TRADE_OFF_CORRELATION:
                 warnings.append(f"{free[i]} and {free[j]} trade off (correlation {refined.correlation[i, j]:+.2f}): "
                                 f"this region cannot tell them apart")
+    if interrupted:
+        warnings.insert(0, f"interrupted after {len(points)} grid points: the table and the estimate cover those "
+                           f"only, without refinement")
     warnings = _flat_warnings(parameters, uncertainty) + warnings
     return FitResult(estimate, error, table, uncertainty, noise, cached.renders, method, warnings)
 
@@ -233,6 +234,26 @@ class _LeastSquares:
                 adjoint[self.exposure_mask] -= float((weighted * block_means(image, self.mask, self.block)).sum()) / total
             result.append(self.cached.cost_gradient(values, self.seed + k, names, adjoint))
         return result[0], result[1]
+
+
+def _scan(pair: Callable[[dict], tuple], points: list[dict], progress: bool) -> list[dict]:
+    """Render every grid point's pair (with a progress bar). The first Ctrl-C stops the scan after the
+    current point — the points done so far are returned, if there are two — and a second one aborts."""
+    from tqdm import tqdm
+
+    from scatterlab.render.progressive import deferred_interrupt
+
+    done = []
+    with deferred_interrupt() as stop, tqdm(points, desc="grid", unit="point", disable=not progress,
+                                            file=sys.stderr) as bar:
+        for values in bar:
+            pair(values)
+            done.append(values)
+            if stop.requested:
+                break
+    if len(done) < 2 and len(done) < len(points):
+        raise KeyboardInterrupt("interrupted before two grid points were rendered")
+    return done
 
 
 def _error_and_noise_floor(evaluate: Callable[[dict, int], float], estimate: dict, seed: int) -> tuple[float, float]:

@@ -100,7 +100,7 @@ class ProgressiveRenderer:
         last_pass = 0.0
         interrupted = False
         try:
-            with _deferred_interrupt() as stop:
+            with deferred_interrupt() as stop:
                 while not stop.requested:
                     elapsed = time.perf_counter() - start
                     if spp is not None and self.spp >= spp:
@@ -124,18 +124,18 @@ class ProgressiveRenderer:
         return RenderResult(self._mean.copy(), self.spp, time.perf_counter() - start, self.passes, interrupted)
 
 
-class _StopRequest:
+class StopRequest:
     requested = False
 
 
 @contextlib.contextmanager
-def _deferred_interrupt() -> Iterator[_StopRequest]:
+def deferred_interrupt() -> Iterator[StopRequest]:
     """Turn the first SIGINT into a stop request honoured between passes.
 
     A KeyboardInterrupt raised inside a Dr.Jit kernel launch would tear the pass apart
     (and surface as a RuntimeError), so the first Ctrl-C only sets a flag.
     """
-    stop = _StopRequest()
+    stop = StopRequest()
     if threading.current_thread() is not threading.main_thread():
         yield stop
         return
@@ -144,7 +144,7 @@ def _deferred_interrupt() -> Iterator[_StopRequest]:
         if stop.requested:
             raise KeyboardInterrupt
         stop.requested = True
-        print("\nscatterlab: stopping after this pass (Ctrl-C again to abort)", file=sys.stderr)
+        print("\nscatterlab: stopping after the current step (Ctrl-C again to abort)", file=sys.stderr)
 
     previous = signal.signal(signal.SIGINT, handler)
     try:
