@@ -15,8 +15,9 @@ def register(groups: argparse._SubParsersAction) -> None:
     juice = commands.add_parser(
         "juice", help="concentration, storage period or glass absorption of the juice glass",
         description="Render the juice glass over a grid of parameters (two seeds per point, exposure matched "
-                    "over the whole image), refine, and report the estimate with the range that fits within "
-                    "the noise floor. The photograph must show the scene's framing (see --scene).")
+                    "over the whole image), refine, and report the estimate with its ±2σ uncertainty and "
+                    "warnings when the photograph cannot pin a parameter down. The photograph must show the "
+                    "scene's framing (see --scene).")
     juice.add_argument("photo", metavar="PHOTO", help="photograph or rendering (PNG/JPEG/TIFF sRGB, EXR linear)")
     add_image_flags(juice, region_required=True, whose="photograph")
     juice.add_argument("--scene", metavar="FILE.json", help="scene description (default: the built-in juice glass)")
@@ -28,7 +29,8 @@ def register(groups: argparse._SubParsersAction) -> None:
                        help="grid scan only; then Gauss–Newton with finite differences (default); or then "
                             "Newton steps along prbvolpath's gradients (concentration and glass channels)")
     juice.add_argument("--width", type=integer(16, 1024), default=64, help="render width of the fit (default 64)")
-    juice.add_argument("--spp", type=integer(1, 65536), default=32, help="samples per pixel per render (default 32)")
+    juice.add_argument("--spp", type=integer(1, 65536), default=128,
+                       help="samples per pixel per render (default 128: the concentration within ~10 %%)")
     juice.add_argument("--seed", type=integer(0, 2**30), default=0)
     juice.add_argument("--plot", metavar="FILE.png", help="write the error landscape")
     juice.add_argument("--overwrite", action="store_true", help="allow --plot to replace a file")

@@ -133,7 +133,7 @@ def downsample(image: np.ndarray, factor: int) -> np.ndarray:
 
 def fit_juice(photo: np.ndarray, region: Region, *, description: JuiceGlassScene = JuiceGlassScene(),
               parameters: Sequence[str] = ("concentration", "storage_days"), method: str = "grid+refine",
-              width: int = 64, spp: int = 32, integrator: str | None = None, seed: int = 0,
+              width: int = 64, spp: int = 128, integrator: str | None = None, seed: int = 0,
               progress: bool = True) -> FitResult:
     """Analysis by synthesis of the juice glass against ``photo`` (linear RGB) over ``region``.
 
