@@ -209,8 +209,8 @@ class _LeastSquares:
     def _scale(self, first: np.ndarray, second: np.ndarray) -> float:
         return exposure_ratio(first, second, self.reference, self.exposure_mask) if self.exposure_mask is not None else 1.0
 
-    def residuals(self, values: dict, pair: int = 0) -> tuple[np.ndarray, np.ndarray]:
-        first, second = self.pair(values, self.seed + 2 * pair)
+    def residuals(self, values: dict) -> tuple[np.ndarray, np.ndarray]:
+        first, second = self.pair(values)
         scale = self._scale(first, second)
         return tuple((np.sqrt(self.weights) * (scale * block_means(image, self.mask, self.block) - self.target)).ravel()
                      for image in (first, second))
