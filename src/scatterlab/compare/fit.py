@@ -32,7 +32,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from scatterlab.compare.fit_cost import block_adjoint, block_means, cost, exposure_ratio, noise_weights
+from scatterlab.compare.fit_cost import DEFAULT_BLOCK, block_adjoint, block_means, cost, exposure_ratio, noise_weights
 from scatterlab.compare.fit_refine import refine
 from scatterlab.compare.regions import Region
 from scatterlab.errors import ScatterLabError
@@ -122,7 +122,7 @@ class CachedRenderer:
 
 def analysis_by_synthesis(render: Renderer, reference: np.ndarray, region: Region, parameters: Sequence[FitParameter],
                           *, method: str = "grid+refine", seed: int = 0, exposure_region: Region | None = Region(),
-                          max_refine_iterations: int = 4, block: int = 4, progress: bool = True) -> FitResult:
+                          max_refine_iterations: int = 4, block: int = DEFAULT_BLOCK, progress: bool = True) -> FitResult:
     """Grid scan, then (``grid+refine`` / ``gradient``) least-squares refinement of the continuous parameters.
 
     ``exposure_region`` (default: the whole image; None: no exposure matching) is where the
@@ -143,9 +143,9 @@ def analysis_by_synthesis(render: Renderer, reference: np.ndarray, region: Regio
     def pair(values: dict, base: int = seed) -> tuple[np.ndarray, np.ndarray]:
         return cached(values, base), cached(values, base + 1)
 
-    points = _scan(pair, [dict(zip(names, point)) for point in itertools.product(*(p.grid for p in parameters))],
-                   progress)
-    interrupted = len(points) < math.prod(len(p.grid) for p in parameters)
+    grid = [dict(zip(names, point)) for point in itertools.product(*(p.grid for p in parameters))]
+    points = _scan(pair, grid, progress)
+    interrupted = len(points) < len(grid)
     weights = noise_weights([pair(values) for values in points], mask, block)
 
     def evaluate(values: dict, base: int = seed) -> float:
@@ -212,8 +212,10 @@ class _LeastSquares:
     def residuals(self, values: dict) -> tuple[np.ndarray, np.ndarray]:
         first, second = self.pair(values)
         scale = self._scale(first, second)
-        return tuple((np.sqrt(self.weights) * (scale * block_means(image, self.mask, self.block) - self.target)).ravel()
-                     for image in (first, second))
+        return self._residual(first, scale).ravel(), self._residual(second, scale).ravel()
+
+    def _residual(self, image: np.ndarray, scale: float) -> np.ndarray:
+        return np.sqrt(self.weights) * (scale * block_means(image, self.mask, self.block) - self.target)
 
     def gradients(self, values: dict, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
         """Jᵢᵀ r_other for each render i of the pair, by reverse-mode rendering with seed i.
@@ -223,12 +225,11 @@ class _LeastSquares:
         """
         pair = self.pair(values)
         scale = self._scale(*pair)
-        residuals = self.residuals(values)
+        residuals = [self._residual(image, scale) for image in pair]
         total = 0.5 * (pair[0] + pair[1])[self.exposure_mask].sum() if self.exposure_mask is not None else None
         result = []
         for k, image in enumerate(pair):
-            other = residuals[1 - k].reshape(-1, 3)
-            weighted = np.sqrt(self.weights) * scale * other
+            weighted = np.sqrt(self.weights) * scale * residuals[1 - k]
             adjoint = block_adjoint(weighted, self.mask, self.block)
             if total is not None:
                 adjoint[self.exposure_mask] -= float((weighted * block_means(image, self.mask, self.block)).sum()) / total

@@ -15,6 +15,10 @@ from typing import Sequence
 
 import numpy as np
 
+#: Block size of the comparison: 4×4 pixels measured best at 64×48 (2×2 and 1×1 let the
+#: Jacobian's noise through; docs/notes/analysis-by-synthesis.md).
+DEFAULT_BLOCK = 4
+
 
 def _tiles(mask: np.ndarray, block: int) -> tuple[np.ndarray, np.ndarray]:
     """Tile number of every masked pixel, and the pixel count of every tile."""
@@ -47,7 +51,7 @@ def exposure_ratio(first: np.ndarray, second: np.ndarray, reference: np.ndarray,
 
 
 def cost(first: np.ndarray, second: np.ndarray, reference: np.ndarray, mask: np.ndarray, *,
-         exposure_mask: np.ndarray | None = None, block: int = 2, weights: np.ndarray | None = None) -> float:
+         exposure_mask: np.ndarray | None = None, block: int = DEFAULT_BLOCK, weights: np.ndarray | None = None) -> float:
     """Noise-free (weighted) RMSE over the mask, at ``block``-pixel resolution, from two independent renders.
 
     With ``exposure_mask`` the renders are first scaled to the reference's exposure over those

@@ -90,7 +90,8 @@ def refine(residuals: Residuals, parameters: Sequence, start: dict, *, gradients
         return np.stack(columns[0], axis=1), np.stack(columns[1], axis=1)
 
     u = np.clip([p.to_unit(start[p.name]) for p in free], low, high)
-    covariance, identifiable = np.diag(((high - low) / 2) ** 2), False
+    unknown = np.diag(((high - low) / 2) ** 2)  # the covariance when the renders carry no information
+    covariance, identifiable = unknown, False
     fixed = unit_jacobians(u) if gradients is not None else None
     gradient_noise = np.zeros((len(free), len(free)))
     for iteration in range(1, max_iterations + 1):
@@ -100,7 +101,7 @@ def refine(residuals: Residuals, parameters: Sequence, start: dict, *, gradients
         J = 0.5 * (j1 + j2)
         A = 0.5 * (j1.T @ j2 + j2.T @ j1)
         if np.any(np.linalg.eigvalsh(A) <= 0):  # the rendering's change is below its noise: no information
-            covariance, identifiable = np.diag(((high - low) / 2) ** 2), False
+            covariance, identifiable = unknown, False
             break
         identifiable = True
         bread = np.linalg.inv(A)

@@ -46,6 +46,7 @@ class JuiceRenderer:
         self.description, self.spp = description, spp
         self.scene = load_scene(description, width=width, height=height, integrator=integrator or DEFAULT_INTEGRATOR,
                                 pixel_filter=pixel_filter)
+        self._differentiable = None  # prbvolpath, loaded on the first gradient
 
     def __call__(self, params: dict, seed: int) -> np.ndarray:
         from scatterlab.render.backend import render
@@ -57,17 +58,22 @@ class JuiceRenderer:
         """Set the media of the loaded scene to the parameters (the description's values otherwise)."""
         from scatterlab.render.scenes.juice_glass import scene_optics, update_glass_absorption, update_juice
 
-        juice = self.description.juice
-        described = self.description.with_juice(
-            concentration_g_per_l=float(params.get("concentration", juice.concentration_g_per_l)),
-            storage_days=float(params.get("storage_days", juice.storage_days)))
-        update_juice(self.scene, scene_optics(described).juice)
+        update_juice(self.scene, scene_optics(self._described(params)).juice)
         if "glass_absorption_scale" in params or any(c in params for c in GLASS_CHANNELS):
             # Otherwise the glass stays as loaded from the description.
-            scale = float(params.get("glass_absorption_scale", self.description.glass.absorption_scale))
-            sigma_a = [float(params.get(c, scale * s)) for c, s in zip(GLASS_CHANNELS, CROWN_GLASS_SIGMA_A_PER_M)]
-            update_glass_absorption(self.scene, tuple(sigma_a))
+            update_glass_absorption(self.scene, tuple(self._glass_sigma_a(params)))
 
+    def _described(self, params: dict, **juice_changes) -> JuiceGlassScene:
+        """The description with the juice at the parameters (and ``juice_changes``)."""
+        juice = self.description.juice
+        return self.description.with_juice(**{
+            "concentration_g_per_l": float(params.get("concentration", juice.concentration_g_per_l)),
+            "storage_days": float(params.get("storage_days", juice.storage_days)), **juice_changes})
+
+    def _glass_sigma_a(self, params: dict) -> list[float]:
+        """The glass's RGB absorption (m⁻¹): a channel parameter, else the (fitted or described) scale × crown glass."""
+        scale = float(params.get("glass_absorption_scale", self.description.glass.absorption_scale))
+        return [float(params.get(c, scale * s)) for c, s in zip(GLASS_CHANNELS, CROWN_GLASS_SIGMA_A_PER_M)]
 
     def cost_gradient(self, params: dict, seed: int, names: Sequence[str], adjoint: np.ndarray) -> np.ndarray:
         """d/dθ Σ adjoint·image for the juice's concentration and the glass's per-channel absorption,
@@ -75,7 +81,8 @@ class JuiceRenderer:
         import drjit as dr
 
         from scatterlab.render.backend import mitsuba
-        from scatterlab.render.scenes.juice_glass import GLASS_MEDIUM, JUICE_MEDIUM, scene_optics
+        from scatterlab.render.scenes.juice_glass import (GLASS_MEDIUM, JUICE_MEDIUM, scene_optics,
+                                                          set_differentiable_medium)
 
         unsupported = [n for n in names if n != "concentration" and n not in GLASS_CHANNELS]
         if unsupported:
@@ -90,29 +97,21 @@ class JuiceRenderer:
         def colour(values) -> object:
             return mi.Color3f(*(float(v) for v in values))
 
-        def set_medium(prefix: str, sigma_s, sigma_a) -> None:
-            sigma_t = sigma_s + sigma_a
-            scene_params[f"{prefix}.sigma_t.value.value"] = sigma_t / float(scene_params[f"{prefix}.scale"])
-            scene_params[f"{prefix}.albedo.value.value"] = dr.select(sigma_t > 0, sigma_s / sigma_t, 0.0)
-
         if "concentration" in variables:
             c = float(params["concentration"])
-            juice = self.description.juice
-            at = [scene_optics(self.description.with_juice(concentration_g_per_l=x, storage_days=float(
-                params.get("storage_days", juice.storage_days)))).juice for x in (c, c * 1.01)]
+            at = [scene_optics(self._described(params, concentration_g_per_l=x)).juice for x in (c, c * 1.01)]
             slope_s = (at[1].sigma_s_per_m - at[0].sigma_s_per_m) / (0.01 * c)  # σs, σa affine in C (Mie, paper I)
             slope_a = (at[1].sigma_a_per_m - at[0].sigma_a_per_m) / (0.01 * c)
             offset = variables["concentration"] - c
-            set_medium(JUICE_MEDIUM, colour(at[0].sigma_s_per_m) + offset * colour(slope_s),
-                       colour(at[0].sigma_a_per_m) + offset * colour(slope_a))
+            set_differentiable_medium(scene_params, JUICE_MEDIUM, colour(at[0].sigma_s_per_m) + offset * colour(slope_s),
+                                      colour(at[0].sigma_a_per_m) + offset * colour(slope_a))
         if any(n in variables for n in GLASS_CHANNELS):
-            scale = float(params.get("glass_absorption_scale", self.description.glass.absorption_scale))
-            channels = [variables.get(n, mi.Float(float(params.get(n, scale * s))))
-                        for n, s in zip(GLASS_CHANNELS, CROWN_GLASS_SIGMA_A_PER_M)]
-            set_medium(GLASS_MEDIUM, colour((0.0, 0.0, 0.0)), mi.Color3f(*channels))
+            channels = [variables.get(n, mi.Float(v)) for n, v in zip(GLASS_CHANNELS, self._glass_sigma_a(params))]
+            set_differentiable_medium(scene_params, GLASS_MEDIUM, colour((0.0, 0.0, 0.0)), mi.Color3f(*channels))
         scene_params.update()
-        integrator = mi.load_dict({"type": "prbvolpath", "max_depth": 256, "rr_depth": 5})
-        image = mi.render(self.scene, scene_params, integrator=integrator, spp=self.spp, seed=seed,
+        if self._differentiable is None:
+            self._differentiable = mi.load_dict({"type": "prbvolpath", "max_depth": 256, "rr_depth": 5})
+        image = mi.render(self.scene, scene_params, integrator=self._differentiable, spp=self.spp, seed=seed,
                           seed_grad=seed + 7919)
         dr.backward(dr.sum(image * mi.TensorXf(np.asarray(adjoint, np.float32)), axis=None))
         gradient = np.array([float(dr.grad(variables[n])[0]) for n in names])

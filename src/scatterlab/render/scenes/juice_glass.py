@@ -363,6 +363,16 @@ def _set_medium(mi, params, prefix: str, sigma_s, sigma_a) -> None:
     params[f"{prefix}.albedo.value.value"] = _opaque(mi, albedo)
 
 
+def set_differentiable_medium(params, prefix: str, sigma_s, sigma_a) -> None:
+    """σt and albedo from Dr.Jit colours (which may carry gradients), against the loaded ``scale``
+    as in :func:`_set_medium`; the caller calls ``params.update()``."""
+    import drjit as dr
+
+    sigma_t = sigma_s + sigma_a
+    params[f"{prefix}.sigma_t.value.value"] = sigma_t / float(params[f"{prefix}.scale"])
+    params[f"{prefix}.albedo.value.value"] = dr.select(sigma_t > 0, sigma_s / sigma_t, 0.0)
+
+
 def update_juice(scene: Any, juice: RGBOptics) -> None:
     """Change the juice's optics in a loaded scene in place: no rebuild, and no kernel
     recompilation unless the index of refraction moves by more than ``ETA_TOLERANCE``."""
