@@ -25,7 +25,7 @@ class OneLineErrorParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from scatterlab.cli import compare, fit, materials, optics, render, stable, view
+    from scatterlab.cli import compare, fit, materials, optics, render, sss, stable, view
 
     parser = OneLineErrorParser(prog="scatterlab", description="ScatterLab: predict, render and validate the appearance "
                                 "of translucent and transparent materials. Run 'scatterlab GROUP --help' for the commands.")
@@ -33,6 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     groups = parser.add_subparsers(dest="group", metavar="GROUP", required=True, parser_class=OneLineErrorParser)
     optics.register(groups)
     render.register(groups)
+    sss.register(groups)
     materials.register(groups)
     compare.register(groups)
     fit.register(groups)

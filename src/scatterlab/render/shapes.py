@@ -11,8 +11,8 @@ from scatterlab.render.backend import mitsuba
 
 
 def mitsuba_mesh(mesh: TriangleMesh, name: str, *, bsdf: Any, interior: Any = None, exterior: Any = None,
-                 offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Any:
-    """A ``mi.Mesh`` with the given BSDF and media; normals as given (smooth shading)."""
+                 emitter: Any = None, offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Any:
+    """A ``mi.Mesh`` with the given BSDF, media and emitter; normals as given (smooth shading)."""
     mi = mitsuba()
     props = mi.Properties()
     props["bsdf"] = bsdf
@@ -20,6 +20,8 @@ def mitsuba_mesh(mesh: TriangleMesh, name: str, *, bsdf: Any, interior: Any = No
         props["interior"] = interior
     if exterior is not None:
         props["exterior"] = exterior
+    if emitter is not None:
+        props["emitter"] = emitter
     result = mi.Mesh(name, len(mesh.vertices), len(mesh.faces), props=props, has_vertex_normals=True)
     params = mi.traverse(result)
     params["vertex_positions"] = mi.Float((mesh.vertices + np.asarray(offset_m)).astype(np.float32).ravel())

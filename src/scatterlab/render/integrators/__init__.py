@@ -1,7 +1,8 @@
 """ScatterLab's own Mitsuba integrators, registered as plugins when the variant is chosen.
 
 ``volpath_mnee``: volumetric path tracing with next-event estimation through chains of
-smooth refractive interfaces (:mod:`.volpath_mnee`).
+smooth refractive interfaces (:mod:`.volpath_mnee`); ``sss_reference`` with the ``bssrdf``
+BSDF: translucent objects rendered with a diffusion BSSRDF (:mod:`scatterlab.render.sss`).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 #: Plugin names this package registers with Mitsuba.
-PLUGINS = ("volpath_mnee",)
+PLUGINS = ("volpath_mnee", "sss_reference", "bssrdf")
 
 #: Integrators the juice scenes, the CLI and the viewer offer; the first is the default
 #: (fastest to converge behind glass, see benchmarks/RESULTS.md).
@@ -21,4 +22,10 @@ def register(mi: Any) -> None:
     """Register the plugins for the current variant (call after ``mi.set_variant``)."""
     from scatterlab.render.integrators.volpath_mnee import VolpathMNEE
 
+    from scatterlab.render.sss import INTEGRATOR_PLUGIN, MATERIAL_PLUGIN
+    from scatterlab.render.sss.integrator import SSSReference
+    from scatterlab.render.sss.material import BSSRDFMaterial
+
     mi.register_integrator("volpath_mnee", lambda props: VolpathMNEE(props))
+    mi.register_integrator(INTEGRATOR_PLUGIN, lambda props: SSSReference(props))
+    mi.register_bsdf(MATERIAL_PLUGIN, lambda props: BSSRDFMaterial(props))

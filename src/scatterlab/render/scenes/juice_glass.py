@@ -31,6 +31,7 @@ from scatterlab.geometry import TriangleMesh, revolve
 from scatterlab.materials.apple_juice import apple_juice_optics
 from scatterlab.optics import CROWN_GLASS_SIGMA_A_PER_M, RGBOptics, nk5_index
 from scatterlab.render.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
+from scatterlab.render.scenes.building import dielectric, homogeneous_medium, medium_values, orbit
 
 #: Gap between the glass base and the tabletop, so the two never coincide.
 TABLE_GAP_M = 2e-4
@@ -219,35 +220,6 @@ def glass_geometry(glass: GlassSpec, fill_height_m: float) -> dict[str, Triangle
     }
 
 
-def _medium_values(sigma_s: np.ndarray, sigma_a: np.ndarray) -> tuple[list[float], list[float], float]:
-    """(σt / scale, albedo, scale): Mitsuba's RGB values must lie in [0, 1], so σt is normalised."""
-    sigma_t = np.asarray(sigma_s, float) + np.asarray(sigma_a, float)
-    scale = float(sigma_t.max()) if sigma_t.max() > 0 else 1.0
-    albedo = np.divide(np.asarray(sigma_s, float), sigma_t, out=np.zeros(3), where=sigma_t > 0)
-    return (sigma_t / scale).tolist(), albedo.tolist(), scale
-
-
-def _medium(mi, sigma_s: np.ndarray, sigma_a: np.ndarray, g: float):
-    """Homogeneous medium with a Henyey–Greenstein phase function."""
-    sigma_t, albedo, scale = _medium_values(sigma_s, sigma_a)
-    return mi.load_dict({
-        "type": "homogeneous",
-        "sigma_t": {"type": "rgb", "value": sigma_t},
-        "albedo": {"type": "rgb", "value": albedo},
-        "scale": scale,
-        "phase": {"type": "hg", "g": float(g)},
-    })
-
-
-def _dielectric(mi, inside: float, outside: float):
-    return mi.load_dict({"type": "dielectric", "int_ior": float(inside), "ext_ior": float(outside)})
-
-
-def _orbit(target: np.ndarray, distance: float, elevation_deg: float, azimuth_deg: float) -> np.ndarray:
-    el, az = math.radians(elevation_deg), math.radians(azimuth_deg)
-    return target + distance * np.array([math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el)])
-
-
 def _sensor_dict(camera: CameraSpec, width: int, height: int, pixel_filter: str = "gaussian") -> dict:
     """The perspective camera with its film (Mitsuba dictionary)."""
     return {
@@ -281,17 +253,17 @@ def scene_dict(description: JuiceGlassScene, optics: SceneOptics, *, width: int,
         raise ScatterLabError(f"unknown pixel filter {pixel_filter!r}; choose one of {', '.join(PIXEL_FILTERS)}")
     mi = mitsuba(variant)
     T = mi.ScalarTransform4f
-    glass_medium = _medium(mi, np.zeros(3), np.asarray(optics.glass_sigma_a_per_m), 0.0)
-    juice_medium = _medium(mi, optics.juice.sigma_s_per_m, optics.juice.sigma_a_per_m, optics.juice_g)
+    glass_medium = homogeneous_medium(mi, np.zeros(3), np.asarray(optics.glass_sigma_a_per_m), 0.0)
+    juice_medium = homogeneous_medium(mi, optics.juice.sigma_s_per_m, optics.juice.sigma_a_per_m, optics.juice_g)
     meshes = glass_geometry(description.glass, description.juice.fill_height_m)
     lift = (0.0, 0.0, TABLE_GAP_M)
     shapes = {
-        "glass_air": mitsuba_mesh(meshes["glass_air"], "glass_air", bsdf=_dielectric(mi, optics.glass_eta, 1.0),
+        "glass_air": mitsuba_mesh(meshes["glass_air"], "glass_air", bsdf=dielectric(mi, optics.glass_eta, 1.0),
                                   interior=glass_medium, offset_m=lift),
         "glass_juice": mitsuba_mesh(meshes["glass_juice"], "glass_juice",
-                                    bsdf=_dielectric(mi, optics.glass_eta, optics.juice_eta),
+                                    bsdf=dielectric(mi, optics.glass_eta, optics.juice_eta),
                                     interior=glass_medium, exterior=juice_medium, offset_m=lift),
-        "juice_air": mitsuba_mesh(meshes["juice_air"], "juice_air", bsdf=_dielectric(mi, optics.juice_eta, 1.0),
+        "juice_air": mitsuba_mesh(meshes["juice_air"], "juice_air", bsdf=dielectric(mi, optics.juice_eta, 1.0),
                                   interior=juice_medium, offset_m=lift),
     }
     studio, light, camera = description.studio, description.light, description.camera
@@ -302,7 +274,7 @@ def scene_dict(description: JuiceGlassScene, optics: SceneOptics, *, width: int,
                             "color1": {"type": "rgb", "value": [CHECKER_DARK_ALBEDO] * 3},
                             "to_uv": T().scale([periods, 0.5 * periods, 1.0])}
     centre = np.array([0.0, 0.0, 0.5 * description.glass.height_m])
-    light_position = _orbit(centre, light.distance_m, light.elevation_deg, light.azimuth_deg)
+    light_position = orbit(centre, light.distance_m, light.elevation_deg, light.azimuth_deg)
     return {
         "type": "scene",
         "integrator": {"type": integrator, "max_depth": int(max_depth)},
@@ -355,9 +327,9 @@ def _opaque(mi, value):
 ETA_TOLERANCE = 2e-3
 
 
-def _set_medium(mi, params, prefix: str, sigma_s, sigma_a) -> None:
+def _sethomogeneous_medium(mi, params, prefix: str, sigma_s, sigma_a) -> None:
     """σt and albedo as opaque colours; the medium's ``scale`` (a compile-time scalar) stays as loaded."""
-    normalised, albedo, own_scale = _medium_values(sigma_s, sigma_a)
+    normalised, albedo, own_scale = medium_values(sigma_s, sigma_a)
     loaded_scale = float(params[f"{prefix}.scale"])
     params[f"{prefix}.sigma_t.value.value"] = _opaque(mi, np.asarray(normalised) * own_scale / loaded_scale)
     params[f"{prefix}.albedo.value.value"] = _opaque(mi, albedo)
@@ -380,7 +352,7 @@ def update_juice(scene: Any, juice: RGBOptics) -> None:
 
     mi = mitsuba()
     params = mi.traverse(scene)
-    _set_medium(mi, params, JUICE_MEDIUM, juice.sigma_s_per_m, juice.sigma_a_per_m)
+    _sethomogeneous_medium(mi, params, JUICE_MEDIUM, juice.sigma_s_per_m, juice.sigma_a_per_m)
     params[f"{JUICE_MEDIUM}.phase_function.g"] = _opaque(mi, float(np.mean(juice.g)))
     eta = float(np.mean(juice.eta))
     if abs(float(params["juice_air.bsdf.eta"]) - eta) > ETA_TOLERANCE:
@@ -398,7 +370,7 @@ def update_glass_absorption(scene: Any, sigma_a_per_m: tuple[float, float, float
 
     mi = mitsuba()
     params = mi.traverse(scene)
-    _set_medium(mi, params, GLASS_MEDIUM, np.zeros(3), np.asarray(sigma_a_per_m, float))
+    _sethomogeneous_medium(mi, params, GLASS_MEDIUM, np.zeros(3), np.asarray(sigma_a_per_m, float))
     params.update()
 
 
@@ -408,7 +380,7 @@ def camera_transform(camera: CameraSpec) -> Any:
 
     mi = mitsuba()
     target = np.array([0.0, 0.0, camera.target_height_m])
-    eye = _orbit(target, camera.distance_m, camera.elevation_deg, camera.azimuth_deg)
+    eye = orbit(target, camera.distance_m, camera.elevation_deg, camera.azimuth_deg)
     return mi.ScalarTransform4f().look_at(origin=eye.tolist(), target=target.tolist(), up=[0, 0, 1])
 
 

@@ -1,0 +1,302 @@
+"""Translucent objects from the materials database on a diffuse floor (the thesis' paper III scenes).
+
+A :class:`TranslucentScene` describes one object — a built-in solid (sphere, torus, bunny-like
+blob, candle holder) or a PLY/OBJ mesh the user gives — made of a measured material
+(:mod:`scatterlab.materials.measured`), its size in metres (the thesis' Fig. 9 renders one
+material at 0.01, 0.1 and 1 m), one light and a camera. Positions are in units of the object's
+size, so a scene keeps its composition at any scale while the material's translucency changes.
+
+Two ways to render it (:func:`load_scene`):
+
+* ``reference`` — the object's boundary carries a diffusion BSSRDF (``bssrdf`` BSDF) and the
+  ``sss_reference`` integrator estimates the subsurface light (:mod:`scatterlab.render.sss`);
+* ``volume`` — the object is a homogeneous medium inside a smooth dielectric, rendered by the
+  volumetric path tracer ``volpath_mnee``: the physical ground truth every diffusion model
+  approximates. Its next-event estimation through the boundary needs area emitters, so a
+  directional light becomes a distant disk of angular radius :data:`SUN_ANGULAR_RADIUS_DEG`
+  and a point light a small emitting sphere, each with the same irradiance or intensity.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from scatterlab._validate import check_fields
+from scatterlab.bssrdf.dipoles import MODELS
+from scatterlab.bssrdf.medium import Medium
+from scatterlab.errors import ScatterLabError
+from scatterlab.geometry import TriangleMesh
+from scatterlab.geometry.solids import CANDLE_WALL, SOLIDS, candle_light_position
+from scatterlab.materials.measured import material
+from scatterlab.render.scenes.building import dielectric, homogeneous_medium, orbit
+
+SHAPES = (*SOLIDS, "mesh")
+LIGHTS = ("directional", "point", "area", "environment")
+METHODS = ("reference", "volume")
+#: The directional light's stand-in for ``volume`` renders (the sun is 0.27°).
+SUN_ANGULAR_RADIUS_DEG = 1.0
+#: A point light's stand-in for ``volume`` renders: a sphere of this radius (in object sizes).
+POINT_LIGHT_RADIUS = 0.01
+#: The object floats this far (in object sizes) above the floor, so no faces coincide.
+FLOOR_GAP = 1e-3
+#: Outside lights sit this far (in object sizes) from the object's centre.
+LIGHT_DISTANCE = 4.0
+
+
+@dataclass(frozen=True)
+class TranslucentScene:
+    """One translucent object, a floor, one light and a camera; lengths in object sizes unless named ``_m``."""
+
+    shape: Literal["sphere", "torus", "bunny", "candle", "mesh"] = "sphere"
+    mesh_file: str = ""
+    size_m: float = 0.05
+    material: str = "marble"
+    material_scale: float = 1.0
+    model: Literal["directional", "better", "standard", "pbd"] = "directional"
+    light: Literal["directional", "point", "area", "environment"] = "directional"
+    light_inside: bool = False
+    light_elevation_deg: float = 45.0
+    light_azimuth_deg: float = 60.0
+    irradiance_w_per_m2: float = 3.0
+    environment_radiance: float = 0.0
+    environment_file: str = ""
+    floor: bool = True
+    floor_albedo: float = 0.5
+    camera_elevation_deg: float = 20.0
+    camera_azimuth_deg: float = 0.0
+    camera_distance: float = 3.2
+    fov_deg: float = 30.0
+
+    def __post_init__(self) -> None:
+        check_fields(self, "scene", {
+            "size_m": (1e-4, 100.0, "m"), "material_scale": (1e-6, 1e6), "light_elevation_deg": (-90.0, 90.0),
+            "light_azimuth_deg": (-360.0, 360.0), "irradiance_w_per_m2": (0.0, 1e6), "environment_radiance": (0.0, 1e6),
+            "floor_albedo": (0.0, 1.0), "camera_elevation_deg": (-89.0, 89.0), "camera_azimuth_deg": (-360.0, 360.0),
+            "camera_distance": (0.6, 1000.0), "fov_deg": (1.0, 150.0),
+        })
+        if self.shape not in SHAPES:
+            raise ScatterLabError(f"unknown shape {self.shape!r}; choose one of {', '.join(SHAPES)}")
+        if (self.shape == "mesh") != bool(self.mesh_file):
+            raise ScatterLabError("give mesh_file (a .ply or .obj) exactly when shape is 'mesh'")
+        if self.mesh_file and Path(self.mesh_file).suffix.lower() not in (".ply", ".obj"):
+            raise ScatterLabError(f"mesh_file must be a .ply or .obj file, got {self.mesh_file!r}")
+        if self.model not in MODELS:
+            raise ScatterLabError(f"unknown BSSRDF model {self.model!r}; choose one of {', '.join(MODELS)}")
+        if self.light not in LIGHTS:
+            raise ScatterLabError(f"unknown light {self.light!r}; choose one of {', '.join(LIGHTS)}")
+        if self.light_inside and (self.light != "point" or self.shape != "candle"):
+            raise ScatterLabError("light_inside puts a point light into the candle holder: it needs "
+                                  "shape 'candle' and light 'point'")
+        if self.light == "environment" and not (self.environment_radiance > 0 or self.environment_file):
+            raise ScatterLabError("an environment light needs environment_radiance > 0 or an environment_file")
+        material(self.material)  # unknown names fail here, with the list of known ones
+
+    def medium(self) -> Medium:
+        """The object's three-channel medium (coefficients × ``material_scale``)."""
+        return material(self.material).medium(self.material_scale)
+
+
+#: Built-in scenes: name → changes to the defaults.
+PRESETS: dict[str, dict[str, Any]] = {
+    "marble": {"shape": "sphere", "material": "marble"},
+    "sphere": {"shape": "sphere", "material": "marble"},
+    "torus": {"shape": "torus", "material": "potato"},
+    "bunny": {"shape": "bunny", "material": "white grapefruit juice"},
+    "ketchup": {"shape": "sphere", "material": "ketchup"},
+    "skin": {"shape": "bunny", "material": "skin1"},
+    "candle": {"shape": "candle", "material": "white grapefruit juice", "light": "point", "light_inside": True,
+               "irradiance_w_per_m2": 20.0, "environment_radiance": 0.02, "camera_elevation_deg": 30.0},
+}
+
+
+def preset(name: str, **changes: Any) -> TranslucentScene:
+    """A built-in scene (:data:`PRESETS`), optionally changed."""
+    if name not in PRESETS:
+        raise ScatterLabError(f"unknown scene {name!r}; built-in scenes: {', '.join(PRESETS)} (or give a .json file)")
+    return replace(TranslucentScene(**PRESETS[name]), **changes)
+
+
+def object_shape(mi, description: TranslucentScene, bsdf: Any, interior: Any = None) -> Any:
+    """The object as a Mitsuba shape, scaled to ``size_m`` and resting on the floor."""
+    from scatterlab.render.shapes import mitsuba_mesh
+
+    size = description.size_m
+    lift = (0.0, 0.0, FLOOR_GAP * size)
+    if description.shape != "mesh":
+        mesh = _solid(description.shape)
+        scaled = TriangleMesh(mesh.vertices * size, mesh.faces, mesh.normals)
+        return mitsuba_mesh(scaled, "object", bsdf=bsdf, interior=interior, offset_m=lift)
+    return _user_mesh(mi, description, bsdf, interior, lift)
+
+
+def _user_mesh(mi, description: TranslucentScene, bsdf: Any, interior: Any, lift: tuple) -> Any:
+    """A PLY/OBJ file, fitted like the built-in solids (largest side = size, centred, on the floor)."""
+    path = Path(description.mesh_file)
+    if not path.is_file():
+        raise ScatterLabError(f"mesh file {path} does not exist")
+    kind = path.suffix.lower().lstrip(".")
+    try:
+        probe = mi.load_dict({"type": kind, "filename": str(path)})
+    except RuntimeError as exc:
+        raise ScatterLabError(f"cannot read mesh {path}: {str(exc).splitlines()[-1]}") from None
+    box = probe.bbox()
+    low, high = np.array(box.min), np.array(box.max)
+    extent = float(np.max(high - low))
+    if not math.isfinite(extent) or extent <= 0 or probe.face_count() == 0:
+        raise ScatterLabError(f"mesh {path} has no triangles with any extent")
+    k = description.size_m / extent
+    T = mi.ScalarTransform4f
+    to_world = (T().translate([-(low[0] + high[0]) / 2 * k, -(low[1] + high[1]) / 2 * k, -low[2] * k + lift[2]])
+                .scale(k))
+    entry = {"type": kind, "filename": str(path), "to_world": to_world, "bsdf": bsdf, "id": "object"}
+    if interior is not None:
+        entry["interior"] = interior
+    return mi.load_dict(entry)
+
+
+@lru_cache(maxsize=8)
+def _solid(name: str) -> TriangleMesh:
+    return SOLIDS[name]()
+
+
+def _object_height(description: TranslucentScene) -> float:
+    """The object's height in object sizes (1 for a mesh; the camera aims at half of it)."""
+    return 1.0 if description.shape == "mesh" else float(_solid(description.shape).vertices[:, 2].max())
+
+
+def _centre_m(description: TranslucentScene) -> np.ndarray:
+    return np.array([0.0, 0.0, 0.5 * _object_height(description) * description.size_m])
+
+
+def _light_dicts(mi, description: TranslucentScene, area_lights: bool) -> dict:
+    """The scene's emitters; ``area_lights`` replaces delta lights by small area lights of equal effect."""
+    size, centre, E = description.size_m, _centre_m(description), description.irradiance_w_per_m2
+    towards = orbit(np.zeros(3), 1.0, description.light_elevation_deg, description.light_azimuth_deg)
+    lights: dict[str, Any] = {}
+    if description.light == "directional" and E > 0:
+        if not area_lights:
+            lights["light"] = {"type": "directional", "direction": (-towards).tolist(), "irradiance": E}
+        else:
+            lights["light"] = _sun_disk(mi, centre, towards, E, size)
+    elif description.light in ("point", "area") and E > 0:
+        if description.light_inside:
+            position = candle_light_position() * size + np.array([0.0, 0.0, FLOOR_GAP * size])
+            distance = (0.5 - CANDLE_WALL) * size  # to the inner wall of the holder
+        else:
+            position, distance = centre + LIGHT_DISTANCE * size * towards, LIGHT_DISTANCE * size
+        intensity = E * distance**2  # W/sr giving irradiance E at the reference distance
+        if description.light == "area":
+            side = size  # a square of one object size facing the object: L = I / A
+            frame = mi.ScalarTransform4f().look_at(origin=position.tolist(), target=centre.tolist(), up=_up(towards))
+            lights["light"] = {"type": "rectangle", "to_world": frame @ mi.ScalarTransform4f().scale(side / 2),
+                               "emitter": {"type": "area", "radiance": intensity / side**2},
+                               "bsdf": {"type": "diffuse", "reflectance": 0.0}}
+        elif not area_lights:
+            lights["light"] = {"type": "point", "position": position.tolist(), "intensity": intensity}
+        else:
+            lights["light"] = _point_sphere(mi, position, intensity, size)
+    if description.environment_file:
+        path = Path(description.environment_file)
+        if not path.is_file():
+            raise ScatterLabError(f"environment map {path} does not exist")
+        lights["environment"] = {"type": "envmap", "filename": str(path),
+                                 "scale": description.environment_radiance or 1.0}
+    elif description.environment_radiance > 0:
+        lights["environment"] = {"type": "constant", "radiance": description.environment_radiance}
+    if not lights:
+        raise ScatterLabError("the scene has no light: raise irradiance_w_per_m2 or environment_radiance")
+    return lights
+
+
+def _up(direction: np.ndarray) -> list[float]:
+    return [0.0, 1.0, 0.0] if abs(direction[2]) > 0.99 else [0.0, 0.0, 1.0]
+
+
+def _sun_disk(mi, centre: np.ndarray, towards: np.ndarray, irradiance: float, size: float) -> dict:
+    """A disk far away whose irradiance at the object is ``irradiance``: L = E / (π sin²δ)."""
+    delta = math.radians(SUN_ANGULAR_RADIUS_DEG)
+    distance = 100.0 * size
+    radius = distance * math.tan(delta)
+    frame = mi.ScalarTransform4f().look_at(origin=(centre + distance * towards).tolist(), target=centre.tolist(),
+                                           up=_up(towards))
+    return {"type": "disk", "to_world": frame @ mi.ScalarTransform4f().scale(radius),
+            "emitter": {"type": "area", "radiance": irradiance / (math.pi * math.sin(delta) ** 2)},
+            "bsdf": {"type": "diffuse", "reflectance": 0.0}}
+
+
+def _point_sphere(mi, position: np.ndarray, intensity: float, size: float) -> Any:
+    """An emitting sphere of radius a with the point light's intensity: I = π a² L."""
+    from scatterlab.render.shapes import mitsuba_mesh
+
+    a = POINT_LIGHT_RADIUS * size
+    unit = _solid("sphere")
+    vertices = (unit.vertices - np.array([0.0, 0.0, 0.5])) * 2 * a + position
+    emitter = mi.load_dict({"type": "area", "radiance": intensity / (math.pi * a * a)})
+    black = mi.load_dict({"type": "diffuse", "reflectance": 0.0})
+    return mitsuba_mesh(TriangleMesh(vertices, unit.faces, unit.normals), "light", bsdf=black, emitter=emitter)
+
+
+def scene_dict(description: TranslucentScene, *, method: str = "reference", estimator: str = "probe",
+               width: int = 256, height: int = 192, max_depth: int | None = None, surface_samples: int | None = None,
+               area_lights: bool | None = None, variant: str | None = None) -> dict:
+    """The Mitsuba scene dictionary of a translucent scene rendered by ``method``.
+
+    ``area_lights`` (default: for ``volume`` only) replaces directional and point lights by
+    their small area stand-ins; comparisons with ``volume`` renders pass it for both methods,
+    so that both show the same lights (and the same glint of the sun on the boundary).
+    """
+    from scatterlab.render.backend import mitsuba
+
+    if method not in METHODS:
+        raise ScatterLabError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    mi = mitsuba(variant)
+    from scatterlab.render.sss.estimators import ESTIMATORS
+    from scatterlab.render.sss import plugin_dict
+
+    if estimator not in ESTIMATORS:
+        raise ScatterLabError(f"unknown BSSRDF estimator {estimator!r}; choose one of {', '.join(ESTIMATORS)}")
+    medium = description.medium()
+    if method == "reference":
+        bsdf = mi.load_dict(plugin_dict(medium, description.model))
+        obj = object_shape(mi, description, bsdf)
+        integrator = {"type": "sss_reference", "estimator": estimator, "max_depth": max_depth or 16}
+        if surface_samples:
+            integrator["surface_samples"] = int(surface_samples)
+    else:
+        interior = homogeneous_medium(mi, np.asarray(medium.sigma_s), np.asarray(medium.sigma_a),
+                                      float(np.mean(medium.g)))
+        obj = object_shape(mi, description, dielectric(mi, medium.eta, 1.0), interior)
+        integrator = {"type": "volpath_mnee", "max_depth": max_depth or 1024, "max_interfaces": 2}
+    size, centre = description.size_m, _centre_m(description)
+    eye = orbit(centre, description.camera_distance * size, description.camera_elevation_deg,
+                description.camera_azimuth_deg)
+    scene: dict[str, Any] = {
+        "type": "scene",
+        "integrator": integrator,
+        "sensor": {"type": "perspective", "fov": description.fov_deg, "fov_axis": "x", "near_clip": 1e-3 * size,
+                   "to_world": mi.ScalarTransform4f().look_at(origin=eye.tolist(), target=centre.tolist(), up=[0, 0, 1]),
+                   "film": {"type": "hdrfilm", "width": int(width), "height": int(height), "pixel_format": "rgb",
+                            "rfilter": {"type": "box"}},
+                   "sampler": {"type": "independent", "sample_count": 4}},
+        "object": obj,
+        **_light_dicts(mi, description, method == "volume" if area_lights is None else area_lights),
+    }
+    if description.floor:
+        scene["floor"] = {"type": "rectangle", "to_world": mi.ScalarTransform4f().scale(20.0 * size),
+                          "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb",
+                                                                        "value": [description.floor_albedo] * 3}}}
+    return scene
+
+
+def load_scene(description: TranslucentScene, **options: Any) -> Any:
+    """The loaded Mitsuba scene (options as :func:`scene_dict`)."""
+    from scatterlab.render.backend import mitsuba
+
+    mi = mitsuba(options.get("variant"))
+    return mi.load_dict(scene_dict(description, **options))

@@ -1,0 +1,31 @@
+"""Translucent objects rendered with a diffusion BSSRDF: Mitsuba plugins and estimators.
+
+``material`` — the ``bssrdf`` BSDF (smooth Fresnel boundary carrying the medium and model);
+``sampling`` — radial sampling per colour band and direct light at the point of incidence;
+``estimators`` — the thesis', camera-space (Mertens et al.) and probe-ray estimators;
+``integrator`` — the ``sss_reference`` path tracer. The modules import Mitsuba at import time:
+import them after the variant is chosen (:func:`scatterlab.render.backend.mitsuba`); this
+package module itself does not.
+"""
+from __future__ import annotations
+
+from scatterlab.bssrdf.dipoles import MODELS
+from scatterlab.bssrdf.medium import Medium
+from scatterlab.errors import ScatterLabError
+
+MATERIAL_PLUGIN = "bssrdf"
+INTEGRATOR_PLUGIN = "sss_reference"
+
+
+def plugin_dict(medium: Medium, model: str) -> dict:
+    """The ``load_dict`` entry of the ``bssrdf`` BSDF for a three-channel medium and a model name."""
+    from scatterlab.render.backend import mitsuba
+
+    if model not in MODELS:
+        raise ScatterLabError(f"unknown BSSRDF model {model!r}; choose one of {', '.join(MODELS)}")
+    if medium.channels != 3:
+        raise ScatterLabError("a translucent object needs an RGB medium (three channels)")
+    mi = mitsuba()
+    colour = lambda values: mi.ScalarColor3f(*(float(v) for v in values))  # noqa: E731
+    return {"type": MATERIAL_PLUGIN, "sigma_s": colour(medium.sigma_s), "sigma_a": colour(medium.sigma_a),
+            "g": colour(medium.g), "eta": medium.eta, "model": model}

@@ -1,0 +1,208 @@
+"""Three Monte Carlo estimators of the light a BSSRDF carries to an exit point xₒ.
+
+They estimate the same integral (:mod:`.sampling`) and differ in how they choose the point
+of incidence xᵢ:
+
+* ``thesis`` — the thesis' unbiased reference (note "Unbiased BSSRDF rendering", Eq. 1):
+  a fresh set of M points per pass, uniform by area on the object, each with one light sample
+  and flux Φ = E/pdf(xᵢ); every exit point gathers all M with probabilistic inclusion
+  exp(−σ̄tr r) and weight e^{σ̄tr r} (σ̄tr the mean over the bands).
+* ``camera`` — camera-space importance sampling (Mertens et al. 2003; the thesis' note):
+  a radius r ~ σtr e^{−σtr r} in xₒ's tangent plane, projected onto the object along the ray
+  from the viewing point, with the Jacobian (nₒ·−d)/(nᵢ·−d) · d²/d_tan². Points the viewer
+  cannot see are never chosen: unbiased for convex objects only.
+* ``probe`` — probe rays (pbrt-v3, ``SeparableBSSRDF::Sample_Sp``): a band, one of three axes
+  of xₒ's frame (normal ½, tangents ¼ each) and a radius from that band's σtr give a chord
+  through the object's bounding sphere around xₒ; *every* hit along it contributes, weighted
+  by the balance heuristic over 3 bands × 3 axes. Counting all hits (not one at random) makes
+  the density of a hit exact, so the estimator is unbiased for any closed shape.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from scatterlab.bssrdf.dipoles import MODELS, PARAMETERS
+from scatterlab.bssrdf.medium import Medium
+from scatterlab.bssrdf.ops import drjit_ops, drjit_parameters
+from scatterlab.render.sss.sampling import RadiusSampler, incident_light, pick_channel, sampling_sigma
+
+ESTIMATORS = ("probe", "camera", "thesis")
+#: Probe-ray axes: the normal and the two tangents of xₒ's frame (pbrt-v3's probabilities).
+AXIS_PROBABILITIES = (0.5, 0.25, 0.25)
+#: A probe chord meets a closed surface an even number of times; more than this many hits
+#: are ignored (a bias only for shapes folded more than four times across one chord).
+MAX_PROBE_HITS = 8
+DEFAULT_SURFACE_SAMPLES = 64
+#: A probe ray continues past a hit by this fraction of the object's extent (two hits closer
+#: than that along one chord count once: a set of chords of negligible measure).
+CHORD_STEP = 1e-5
+
+
+class Estimator:
+    """The model, its Dr.Jit parameters and the radial sampler shared by the estimators."""
+
+    name = ""
+
+    def __init__(self, medium: Medium, model: str, shape: Any, extent_m: float) -> None:
+        self.medium = medium
+        self.eta = medium.eta
+        self._model = MODELS[model]
+        with np.errstate(divide="ignore", invalid="ignore"):  # α′ = 0 makes d_e infinite: masked below
+            self._params = drjit_parameters(PARAMETERS[model](medium))
+        self._scatters = mi.Color3f(*(float(a > 0) for a in np.asarray(medium.reduced_albedo)))
+        self._ops = drjit_ops()
+        self.shape = shape
+        self.object_scene = mi.load_dict({"type": "scene", "object": shape})
+        self.radius = RadiusSampler(sampling_sigma(medium, extent_m), extent_m)
+        self.extent = float(extent_m)
+        self._step = CHORD_STEP * self.extent
+
+    def prepare(self, scene: Any, seed: int) -> None:
+        """Work done once per pass before the image kernel (only the thesis estimator has some)."""
+
+    def model(self, xi: Any, ni: Any, wi: Any, xo: Any, no: Any) -> Any:
+        """S_d(xᵢ, ωᵢ; xₒ) in m⁻² sr⁻¹ (no Fresnel factors); 0 in a band that does not scatter."""
+        value = self._model(self.medium, xi, ni, wi, xo, no, ops=self._ops, params=self._params)
+        return dr.select(self._scatters > 0, value, 0.0)
+
+    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
+        raise NotImplementedError
+
+    def _contribution(self, scene: Any, sampler: Any, xi: Any, ni: Any, xo: Any, no: Any, density: Any,
+                      active: Any) -> Any:
+        """S_d F_t L_i cos / (pdf(ωᵢ) pdf(xᵢ)) for one point of incidence of area density ``density``."""
+        active = active & (density > 0)
+        wi, irradiance = incident_light(scene, xi, ni, self.eta, sampler.next_2d(active), active)
+        value = self.model(xi, ni, wi, xo, no) * irradiance / dr.select(active, density, 1.0)
+        return dr.select(active & dr.all(dr.isfinite(value)), value, 0.0)
+
+
+class ThesisEstimator(Estimator):
+    """Stored surface samples with probabilistic inclusion (thesis, unbiased reference note)."""
+
+    name = "thesis"
+
+    def __init__(self, medium: Medium, model: str, shape: Any, extent_m: float, *,
+                 surface_samples: int = DEFAULT_SURFACE_SAMPLES, inclusion: bool = True) -> None:
+        super().__init__(medium, model, shape, extent_m)
+        self.count = int(surface_samples)
+        self.inclusion = bool(inclusion)
+        self.inclusion_sigma = float(np.mean(np.asarray(medium.sigma_tr)))
+        self._points = self._normals = self._directions = self._flux = None
+
+    def prepare(self, scene: Any, seed: int) -> None:
+        """Phase one: M points uniform by area (pdf 1/A), one light sample each, Φ = E·A."""
+        index = dr.arange(mi.UInt32, self.count)
+        state, sequence = mi.sample_tea_32(dr.opaque(mi.UInt32, int(seed)), index)
+        rng = mi.PCG32(size=self.count, initstate=mi.UInt64(state), initseq=mi.UInt64(sequence))
+        ps = self.shape.sample_position(0.0, mi.Point2f(rng.next_float32(), rng.next_float32()))
+        wi, irradiance = incident_light(scene, ps.p, ps.n, self.eta, mi.Point2f(rng.next_float32(), rng.next_float32()),
+                                        mi.Bool(True))
+        self._points, self._normals, self._directions = ps.p, ps.n, wi
+        self._flux = irradiance / ps.pdf
+        dr.eval(self._points, self._normals, self._directions, self._flux)
+
+    @dr.syntax
+    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
+        xo, no = si.p, si.sh_frame.n
+        total = mi.Spectrum(0.0)
+        j = mi.UInt32(0)
+        active = mi.Bool(active)
+        while active & (j < self.count):
+            xi = dr.gather(mi.Point3f, self._points, j, active)
+            ni = dr.gather(mi.Normal3f, self._normals, j, active)
+            wi = dr.gather(mi.Vector3f, self._directions, j, active)
+            flux = dr.gather(mi.Spectrum, self._flux, j, active)
+            weight = self._inclusion_weight(sampler, xo, xi, active)
+            value = self.model(xi, ni, wi, xo, no) * flux * weight
+            total += dr.select(weight > 0, value, 0.0)
+            j += 1
+        return total / self.count
+
+    def _inclusion_weight(self, sampler: Any, xo: Any, xi: Any, active: Any) -> Any:
+        """V(ξ, e^{−σ̄tr r}) e^{σ̄tr r}: 1/P with probability P (thesis note), or 1 without inclusion."""
+        if not self.inclusion:
+            return mi.Float(1.0)
+        keep = dr.exp(-self.inclusion_sigma * dr.norm(xo - xi))
+        return dr.select(sampler.next_1d(active) < keep, dr.rcp(keep), 0.0)
+
+
+class CameraEstimator(Estimator):
+    """Mertens et al. 2003: tangent-plane radius sampling, projected from the viewing point."""
+
+    name = "camera"
+
+    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
+        xo, no = si.p, si.sh_frame.n
+        frame = mi.Frame3f(no)
+        channel, u = pick_channel(sampler.next_1d(active))
+        r = self.radius.sample(channel, u)
+        phi = dr.two_pi * sampler.next_1d(active)
+        on_plane = xo + (frame.s * dr.cos(phi) + frame.t * dr.sin(phi)) * r
+        d = dr.normalize(on_plane - viewer)
+        hit = self.object_scene.ray_intersect(mi.Ray3f(viewer, d), active)
+        active = active & hit.is_valid()
+        ni = hit.sh_frame.n
+        # |dA_tan/dA| = (nᵢ·−d) d_tan² / ((nₒ·−d) d²): equal solid angles seen from the viewer
+        jacobian = (dr.abs(dr.dot(ni, d)) * dr.squared_norm(on_plane - viewer)
+                    / dr.maximum(dr.abs(dr.dot(no, d)) * dr.square(hit.t), 1e-30))
+        density = self.radius.planar_density(r) * jacobian
+        return self._contribution(scene, sampler, hit.p, ni, xo, no, density, active)
+
+
+class ProbeEstimator(Estimator):
+    """Probe rays along three axes, per-band radii, every hit weighted by the balance heuristic."""
+
+    name = "probe"
+
+    @dr.syntax
+    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
+        xo, no = si.p, si.sh_frame.n
+        frame = mi.Frame3f(no)
+        u_axis = sampler.next_1d(active)
+        normal_axis = u_axis < AXIS_PROBABILITIES[0]
+        s_axis = ~normal_axis & (u_axis < AXIS_PROBABILITIES[0] + AXIS_PROBABILITIES[1])
+        axis = dr.select(normal_axis, frame.n, dr.select(s_axis, frame.s, frame.t))
+        first = dr.select(normal_axis, frame.s, dr.select(s_axis, frame.t, frame.n))
+        second = dr.cross(axis, first)
+        channel, u = pick_channel(sampler.next_1d(active))
+        r = self.radius.sample(channel, u)
+        phi = dr.two_pi * sampler.next_1d(active)
+        half = dr.sqrt(dr.maximum(dr.square(self.extent) - dr.square(r), 0.0))
+        start = xo + (first * dr.cos(phi) + second * dr.sin(phi)) * r + axis * half
+        ray = mi.Ray3f(start, -axis)
+        total = mi.Spectrum(0.0)
+        hits = mi.UInt32(0)
+        active = mi.Bool(active)
+        while active & (hits < MAX_PROBE_HITS):
+            hit = self.object_scene.ray_intersect(ray, active)
+            active &= hit.is_valid()
+            total += self._contribution(scene, sampler, hit.p, hit.sh_frame.n, xo, no,
+                                        self._density(hit.p, hit.sh_frame.n, xo, frame), active)
+            # continue along the chord itself: spawn_ray's offset along the normal would bend the
+            # chord off the sampled line and bias grazing chords (their two hits lie close together)
+            ray.o = ray(hit.t + self._step)
+            hits += 1
+        return total
+
+    def _density(self, x: Any, n: Any, xo: Any, frame: Any) -> Any:
+        """Σ_axes P(axis) (1/3)Σ_c p_c(r_axis)/(2π r_axis) |n·axis|: the hit's area density."""
+        offset = x - xo
+        density = mi.Float(0.0)
+        for probability, axis in zip(AXIS_PROBABILITIES, (frame.n, frame.s, frame.t)):
+            along = dr.dot(offset, axis)
+            projected = dr.sqrt(dr.maximum(dr.squared_norm(offset) - dr.square(along), 0.0))
+            density += probability * self.radius.planar_density(projected) * dr.abs(dr.dot(n, axis))
+        return density
+
+
+def make_estimator(name: str, medium: Medium, model: str, shape: Any, extent_m: float, **options: Any) -> Estimator:
+    """The estimator called ``name`` (one of :data:`ESTIMATORS`)."""
+    if name == "thesis":
+        return ThesisEstimator(medium, model, shape, extent_m, **options)
+    return {"camera": CameraEstimator, "probe": ProbeEstimator}[name](medium, model, shape, extent_m)

@@ -1,0 +1,156 @@
+"""``sss_reference``: a progressive path tracer for translucent objects with a BSSRDF boundary.
+
+At a translucent object (a shape with the ``bssrdf`` BSDF, :mod:`.material`) the path chooses
+reflection with the Fresnel reflectance F(ωₒ) as probability (the thesis' reference note) and
+continues specularly; otherwise it ends with the light the BSSRDF carries to the hit point,
+L_r(xₒ, ωₒ) from one of the estimators (:mod:`.estimators`) — the transmitted F_t(ωₒ) is the
+roulette's complement, so no weight changes. Everywhere else it is a unidirectional path
+tracer with next-event estimation and multiple importance sampling (as Mitsuba's ``path``).
+Light leaving the object reaches the rest of the scene when a path from there hits it.
+
+One translucent shape per scene; its medium and model come from its BSDF.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import drjit as dr
+import mitsuba as mi
+
+from scatterlab.errors import ScatterLabError
+from scatterlab.render.sss.estimators import DEFAULT_SURFACE_SAMPLES, ESTIMATORS, make_estimator
+from scatterlab.render.sss.material import BSSRDFMaterial
+
+def _mis(a: Any, b: Any) -> Any:
+    """Power heuristic (Veach 1997), as Mitsuba's path tracer."""
+    a2 = dr.square(a)
+    return dr.detach(dr.select(a > 0, a2 / (a2 + dr.square(b)), 0.0))
+
+
+def translucent_shape(scene: Any) -> Any:
+    """The scene's one shape with a ``bssrdf`` BSDF, or None."""
+    found = [shape for shape in scene.shapes() if isinstance(shape.bsdf(), BSSRDFMaterial)]
+    if len(found) > 1:
+        raise ScatterLabError(f"sss_reference renders one translucent object per scene; found {len(found)} "
+                              f"({', '.join(shape.id() for shape in found)})")
+    return found[0] if found else None
+
+
+class SSSReference(mi.SamplingIntegrator):
+    """Path tracing with a BSSRDF at the translucent object (estimator: probe, camera or thesis)."""
+
+    def __init__(self, props: Any) -> None:
+        super().__init__(props)
+        self.estimator_name = str(props.get("estimator", ESTIMATORS[0]))
+        self.max_depth = int(props.get("max_depth", 16))
+        self.rr_depth = int(props.get("rr_depth", 5))
+        self.surface_samples = int(props.get("surface_samples", DEFAULT_SURFACE_SAMPLES))
+        self.inclusion = bool(props.get("inclusion", True))
+        if self.estimator_name not in ESTIMATORS:
+            raise ScatterLabError(f"unknown BSSRDF estimator {self.estimator_name!r}; choose one of "
+                                  f"{', '.join(ESTIMATORS)}")
+        if self.max_depth < 1 or self.rr_depth < 1 or self.surface_samples < 1:
+            raise ScatterLabError("sss_reference: max_depth, rr_depth and surface_samples must be ≥ 1")
+        self._estimators: dict[int, Any] = {}
+        self._estimator = None
+        self._object = None
+
+    def render(self, scene: Any, sensor: Any = 0, seed: Any = 0, spp: int = 0, develop: bool = True,
+               evaluate: bool = True) -> Any:
+        if isinstance(sensor, int):  # resolve here: the C++ overload would call this override again
+            sensor = scene.sensors()[sensor]
+        self._prepare(scene, int(seed if isinstance(seed, int) else seed[0]))
+        return super().render(scene, sensor, seed, spp, develop, evaluate)
+
+    def _prepare(self, scene: Any, seed: int) -> None:
+        key = id(scene)
+        if key not in self._estimators:
+            shape = translucent_shape(scene)
+            estimator = None
+            if shape is not None:
+                material = shape.bsdf()
+                box = shape.bbox()
+                extent = float(dr.norm(box.max - box.min))
+                options = ({"surface_samples": self.surface_samples, "inclusion": self.inclusion}
+                           if self.estimator_name == "thesis" else {})
+                estimator = make_estimator(self.estimator_name, material.medium, material.model, shape, extent,
+                                           **options)
+            self._estimators[key] = (shape, estimator)
+        self._object, self._estimator = self._estimators[key]
+        if self._estimator is not None:
+            self._estimator.prepare(scene, seed)
+
+    @dr.syntax
+    def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> tuple:
+        ray = mi.Ray3f(ray)
+        active = mi.Bool(active)
+        L = mi.Spectrum(0.0)
+        beta = mi.Spectrum(1.0)
+        depth = mi.UInt32(0)
+        prev_si = dr.zeros(mi.Interaction3f)
+        prev_pdf = mi.Float(1.0)
+        prev_delta = mi.Bool(True)
+        ctx = mi.BSDFContext()
+        eta = self._estimator.eta if self._estimator is not None else 1.0
+
+        while active:
+            si = scene.ray_intersect(ray, mi.RayFlags.All, depth == 0, active)
+
+            # ---- emission reached by path sampling, MIS against NEE
+            ds = mi.DirectionSample3f(scene, si, prev_si)
+            emitter_pdf = scene.pdf_emitter_direction(prev_si, ds, ~prev_delta)
+            L += beta * _mis(prev_pdf, emitter_pdf) * ds.emitter.eval(si, active & (prev_pdf > 0))
+            active &= si.is_valid() & (depth + 1 < self.max_depth)
+
+            # ---- the translucent boundary: Fresnel roulette between reflection and the BSSRDF
+            translucent = self._is_translucent(si, active)
+            cos_out = mi.Frame3f.cos_theta(si.wi)
+            reflectance = mi.fresnel(cos_out, eta)[0]
+            reflects = translucent & (sampler.next_1d(translucent) < reflectance) & (cos_out > 0)
+            enters = translucent & ~reflects & (cos_out > 0)
+            L += beta * self._subsurface(scene, sampler, si, ray.o, enters)
+
+            # ---- ordinary surfaces: next-event estimation and BSDF sampling
+            ordinary = active & ~translucent
+            bsdf = si.bsdf(ray)
+            nee = ordinary & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+            ds, emitter_weight = scene.sample_emitter_direction(si, sampler.next_2d(nee), True, nee)
+            wo = si.to_local(ds.d)
+            bsdf_value, bsdf_pdf = bsdf.eval_pdf(ctx, si, wo, nee)
+            weight = dr.select(ds.delta, 1.0, _mis(ds.pdf, bsdf_pdf))
+            L += dr.select(nee & (ds.pdf > 0), beta * weight * bsdf_value * emitter_weight, 0.0)
+            bs, bsdf_weight = bsdf.sample(ctx, si, sampler.next_1d(ordinary), sampler.next_2d(ordinary), ordinary)
+            ordinary &= bs.pdf > 0
+
+            # ---- next ray
+            direction = dr.select(reflects, si.to_world(mi.reflect(si.wi)), si.to_world(bs.wo))
+            ray = si.spawn_ray(direction)
+            beta[ordinary] = beta * bsdf_weight
+            prev_si = mi.Interaction3f(si)
+            prev_pdf = dr.select(reflects, 1.0, bs.pdf)
+            prev_delta = reflects | mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
+            depth[reflects | ordinary] = depth + 1
+            active = (reflects | ordinary) & dr.any(beta != 0.0)
+
+            # ---- Russian roulette on the throughput
+            survive = dr.minimum(dr.max(beta), 0.95)
+            roulette = active & (depth >= self.rr_depth)
+            active &= ~roulette | (sampler.next_1d(roulette) < survive)
+            beta[roulette] = beta / survive
+
+        return L, mi.Bool(True), []
+
+    def _is_translucent(self, si: Any, active: Any) -> Any:
+        if self._object is None:
+            return mi.Bool(False)
+        return active & (si.shape == mi.ShapePtr(self._object))
+
+    def _subsurface(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
+        """L_r(xₒ, ωₒ) from the estimator where ``active`` (the path entered the object)."""
+        if self._estimator is None:
+            return mi.Spectrum(0.0)
+        return dr.select(active, self._estimator.estimate(scene, sampler, si, viewer, active), 0.0)
+
+    def to_string(self) -> str:
+        return f"SSSReference[estimator={self.estimator_name}, max_depth={self.max_depth}]"

@@ -1,0 +1,65 @@
+"""The ``bssrdf`` BSDF plugin: a smooth dielectric boundary whose transmitted light a BSSRDF carries.
+
+A translucent object is a closed shape with this BSDF. It stores the medium (σs, σa, g per
+RGB channel in m⁻¹, one relative index η) and the diffusion model; the ``sss_reference``
+integrator reads them and evaluates the model (:mod:`scatterlab.bssrdf.dipoles`). Any other
+integrator sees only the Fresnel reflection of the smooth boundary (a black interior), so a
+scene stays renderable, and the subsurface light is simply missing.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from scatterlab.bssrdf.dipoles import MODELS
+from scatterlab.bssrdf.medium import Medium
+from scatterlab.errors import ScatterLabError
+
+class BSSRDFMaterial(mi.BSDF):
+    """Fresnel reflection of a smooth boundary (Mitsuba's ``fresnel``); the interior is the integrator's."""
+
+    def __init__(self, props: Any) -> None:
+        super().__init__(props)
+        try:
+            values = {key: np.array(props.get(key), dtype=float) for key in ("sigma_s", "sigma_a", "g")}
+            self.medium = Medium(values["sigma_s"], values["sigma_a"], values["g"], float(props.get("eta", 1.3)))
+        except (TypeError, ValueError) as exc:
+            raise ScatterLabError(f"bssrdf material: sigma_s, sigma_a and g must be RGB values ({exc})") from None
+        self.model = str(props.get("model", "directional"))
+        if self.model not in MODELS:
+            raise ScatterLabError(f"unknown BSSRDF model {self.model!r}; choose one of {', '.join(MODELS)}")
+        self.m_flags = mi.BSDFFlags.DeltaReflection | mi.BSDFFlags.FrontSide
+        self.m_components = [self.m_flags]
+
+    def sample(self, ctx: Any, si: Any, sample1: Any, sample2: Any, active: Any = True) -> tuple:
+        cos_theta = mi.Frame3f.cos_theta(si.wi)
+        active = mi.Bool(active) & (cos_theta > 0)
+        bs = dr.zeros(mi.BSDFSample3f)
+        bs.wo = mi.reflect(si.wi)
+        bs.pdf = dr.select(active, 1.0, 0.0)
+        bs.eta = 1.0
+        bs.sampled_type = mi.UInt32(+mi.BSDFFlags.DeltaReflection)
+        bs.sampled_component = 0
+        reflectance = mi.fresnel(cos_theta, self.medium.eta)[0]
+        return bs, dr.select(active, mi.Spectrum(reflectance), 0.0)
+
+    def eval(self, ctx: Any, si: Any, wo: Any, active: Any = True) -> Any:
+        return mi.Spectrum(0.0)
+
+    def pdf(self, ctx: Any, si: Any, wo: Any, active: Any = True) -> Any:
+        return mi.Float(0.0)
+
+    def eval_pdf(self, ctx: Any, si: Any, wo: Any, active: Any = True) -> tuple:
+        return mi.Spectrum(0.0), mi.Float(0.0)
+
+    def traverse(self, callback: Any) -> None:
+        pass
+
+    def to_string(self) -> str:
+        m = self.medium
+        return (f"BSSRDFMaterial[model={self.model}, sigma_s={list(m.sigma_s)}, sigma_a={list(m.sigma_a)}, "
+                f"g={list(m.g)}, eta={m.eta}]")

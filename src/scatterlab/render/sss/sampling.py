@@ -1,0 +1,91 @@
+"""Shared sampling for the BSSRDF estimators: radii per colour band, tangent frames, direct light.
+
+All three estimators (:mod:`.estimators`) estimate the same integral
+
+    L_r(xₒ, ωₒ) = ∫_A ∫_Ω S_d(xᵢ, ωᵢ; xₒ) F_t(ωᵢ) L_i(xᵢ, ωᵢ) (nᵢ·ωᵢ) dωᵢ dA(xᵢ)
+
+(the thesis' extended rendering equation, §2.2.5.2, with the outgoing F_t(ωₒ) taken by the
+integrator's Fresnel roulette), and differ only in how they choose xᵢ. The incident light
+is the direct light of the scene's emitters at xᵢ, sampled with a shadow ray — the light
+the thesis' reference and paper III use.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from scatterlab.bssrdf.medium import Medium
+
+
+def sampling_sigma(medium: Medium, extent_m: float) -> np.ndarray:
+    """σ of the radial pdf per channel: σtr (Jensen et al. 2001), at least 1/extent for clear media."""
+    return np.maximum(np.asarray(medium.sigma_tr, dtype=float), 1.0 / extent_m)
+
+
+class RadiusSampler:
+    """p_c(r) = σ_c e^{−σ_c r} / (1 − e^{−σ_c R}) on [0, R], one per colour band c.
+
+    The planar density of a point at distance r is p_c(r)/(2πr) (paper III, Eq. 11–12;
+    Mertens et al. 2003). R is the object's bounding diameter, so no point of the object
+    lies beyond it and the truncation loses nothing.
+    """
+
+    def __init__(self, sigma: np.ndarray, extent_m: float) -> None:
+        self.sigma = [float(s) for s in sigma]
+        self.extent = float(extent_m)
+        self.mass = [float(-np.expm1(-s * self.extent)) for s in self.sigma]
+
+    def sample(self, channel: Any, u: Any) -> Any:
+        """r for the chosen channel (UInt32 in 0..2) by inverting the truncated exponential."""
+        sigma, mass = self._pick(channel)
+        return -dr.log(dr.maximum(1.0 - u * mass, 1e-30)) / sigma
+
+    def planar_density(self, r: Any) -> Any:
+        """(1/3) Σ_c p_c(r)/(2πr): the balance-heuristic density of choosing a band uniformly."""
+        inside = r <= self.extent
+        total = mi.Float(0.0)
+        for sigma, mass in zip(self.sigma, self.mass):
+            total += sigma * dr.exp(-sigma * r) / mass
+        return dr.select(inside, total / (3.0 * dr.two_pi * dr.maximum(r, 1e-30)), 0.0)
+
+    def _pick(self, channel: Any) -> tuple[Any, Any]:
+        sigma = mi.Float(self.sigma[0])
+        mass = mi.Float(self.mass[0])
+        for c in (1, 2):
+            sigma[channel == c] = self.sigma[c]
+            mass[channel == c] = self.mass[c]
+        return sigma, mass
+
+
+def pick_channel(u: Any) -> tuple[Any, Any]:
+    """A colour band chosen uniformly, and u rescaled to [0, 1) for reuse."""
+    scaled = u * 3.0
+    channel = mi.UInt32(dr.minimum(dr.floor(scaled), 2.0))
+    return channel, scaled - mi.Float(channel)
+
+
+def surface_point(p: Any, n: Any) -> Any:
+    """An Interaction3f at p with normal n, for light sampling and ray offsets."""
+    it = dr.zeros(mi.Interaction3f)
+    it.p = p
+    it.n = n
+    it.t = 0.0
+    return it
+
+
+def incident_light(scene: Any, p: Any, n: Any, eta: float, sample: Any, active: Any) -> tuple[Any, Any]:
+    """(ωᵢ, F_t(ωᵢ) L_i (n·ωᵢ)/pdf(ωᵢ)): one light sample with a shadow ray at xᵢ.
+
+    F_t is the Fresnel transmittance into the medium of relative index η (Jensen et al. 2001,
+    Eq. 9's incoming factor).
+    """
+    ds, weight = scene.sample_emitter_direction(surface_point(p, n), sample, True, active)
+    cos_theta = dr.dot(ds.d, n)
+    lit = active & (ds.pdf > 0) & (cos_theta > 0)
+    transmittance = 1.0 - mi.fresnel(cos_theta, eta)[0]
+    value = dr.select(lit, weight * (transmittance * cos_theta), 0.0)
+    return ds.d, dr.select(dr.all(dr.isfinite(value)), value, 0.0)
