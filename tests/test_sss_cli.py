@@ -151,3 +151,34 @@ def test_the_candle_lights_the_floor_through_its_wall():
     floor = image[-3:]  # the bottom rows show only the floor in front of the holder
     assert floor.mean() > 1e-3
     assert image.max() > 10 * floor.mean()  # the holder glows far brighter than the floor it lights
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("light", ["point", "area", "environment"])
+def test_every_light_type_lights_the_object(light):
+    from scatterlab.render.backend import mitsuba
+
+    mi = mitsuba()
+    description = preset("marble", light=light, environment_radiance=0.5 if light == "environment" else 0.0)
+    image = np.asarray(mi.render(load_scene(description, width=24, height=18), spp=16, seed=3))
+    assert np.all(np.isfinite(image)) and image[6:12, 9:15].mean() > 0.05
+
+
+@pytest.mark.slow
+def test_a_constant_environment_map_renders_like_a_constant_sky(tmp_path):
+    """An EXR sky of uniform radiance 0.5 and Mitsuba's constant emitter are the same light."""
+    from scatterlab.render.backend import mitsuba
+    from scatterlab.render.io import write_exr
+
+    mi = mitsuba()
+    sky = tmp_path / "sky.exr"
+    write_exr(sky, np.full((16, 32, 3), 0.5, dtype=np.float32))
+    images = {}
+    for name, changes in (("map", {"environment_file": str(sky), "environment_radiance": 1.0}),
+                          ("constant", {"environment_radiance": 0.5})):
+        description = preset("marble", light="environment", irradiance_w_per_m2=0.0, **changes)
+        scene = load_scene(description, width=16, height=12)
+        passes = np.array([np.asarray(mi.render(scene, spp=32, seed=k)).mean(axis=(0, 1)) for k in range(12)])
+        images[name] = (passes.mean(axis=0), passes.std(axis=0, ddof=1) / np.sqrt(len(passes)))
+    (a, sa), (b, sb) = images["map"], images["constant"]
+    assert np.all(np.abs(a - b) < 4 * np.hypot(sa, sb) + 1e-3), (a, b)

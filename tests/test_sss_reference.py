@@ -234,3 +234,26 @@ def test_directional_dipole_is_closer_to_the_volume_truth_than_the_standard_dipo
                                               spp=64).mean(axis=0), truth, mask) for model in ("standard", "directional")}
     assert mask.sum() > 150
     assert errors["directional"] < 0.8 * errors["standard"], errors
+
+
+def test_volume_truth_of_a_thick_slab_matches_the_planar_theory():
+    """The ground truth itself: on a 0.5 m slab of white grapefruit juice (semi-infinite at 4 mm transport mean
+    free path) the volume render agrees with the better dipole, which is within 3 % of the planar Monte Carlo
+    reference's total reflectance (bssrdf.reference: 0.313 vs 0.323 at normal incidence); 8 % allows both."""
+    from scatterlab.render.scenes.translucent import scene_dict
+
+    mi = _mi()
+    description = preset("slab", floor=False, light_elevation_deg=60.0)
+    T = mi.ScalarTransform4f
+    top = 0.25 * description.size_m
+    sensor = {"type": "orthographic", "film": {"type": "hdrfilm", "width": 4, "height": 4, "rfilter": {"type": "box"}},
+              "to_world": T().look_at(origin=[0, 0.3, top + 1], target=[0, 0, top], up=[0, 1, 0]).scale([0.005, 0.005, 1])}
+    means = {}
+    for method, model in (("volume", "better"), ("reference", "better")):
+        entries = scene_dict(replace(description, model=model), method=method, area_lights=True)
+        entries["sensor"] = sensor
+        samples = pass_images(mi.load_dict(entries), passes=16, spp=256).mean(axis=(1, 2))
+        means[method] = (samples.mean(axis=0), samples.std(axis=0, ddof=1) / 4)
+    (volume, volume_error), (dipole, _) = means["volume"], means["reference"]
+    assert np.all(volume_error < 0.02 * volume)
+    assert np.allclose(dipole, volume, rtol=0.08), (dipole, volume)

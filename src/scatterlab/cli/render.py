@@ -83,8 +83,8 @@ def _description(args: argparse.Namespace):
 
 
 def run_juice(args: argparse.Namespace) -> int:
-    from scatterlab.render.io import check_outputs, write_image_pair
-    from scatterlab.render.progressive import ProgressiveRenderer
+    from scatterlab.cli._rendering import render_and_write
+    from scatterlab.render.io import check_outputs
     from scatterlab.render.scenes.description import save_json
     from scatterlab.render.scenes.juice_glass import load_scene, scene_optics
 
@@ -93,19 +93,12 @@ def run_juice(args: argparse.Namespace) -> int:
     check_outputs(args.out, overwrite=args.overwrite)
     if args.save_scene:
         save_json(description, args.save_scene, overwrite=args.overwrite)
-    spp = args.spp if args.spp is not None or args.time_limit is not None else 256
     scene = load_scene(description, width=args.width, height=args.height, optics=optics, integrator=args.integrator,
                        max_depth=args.max_depth, variant=args.variant)
-    renderer = ProgressiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=args.seed)
-    try:
-        result = renderer.run(spp=spp, time_limit_s=args.time_limit, progress=not args.quiet)
-    except KeyboardInterrupt:
-        print("scatterlab: interrupted before the first pass finished; nothing written", file=sys.stderr)
+    rendered = render_and_write(scene, args, default_spp=256)
+    if rendered is None:
         return 130
-    files = write_image_pair(args.out, result.image, overwrite=args.overwrite)
-    state = "interrupted after" if result.interrupted else "rendered"
-    print(f"{state} {result.spp} spp in {result.seconds:.1f} s ({result.samples_per_second / 1e6:.2f} M samples/s); "
-          f"wrote {files[0]} and {files[1]}", file=sys.stderr)
+    result, files = rendered
     if args.json:
         json.dump({"spp": result.spp, "seconds": result.seconds, "samples_per_second": result.samples_per_second,
                    "interrupted": result.interrupted, "files": [str(f) for f in files]}, sys.stdout)

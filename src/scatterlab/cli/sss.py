@@ -69,8 +69,8 @@ def _description(args: argparse.Namespace):
 
 
 def run_render(args: argparse.Namespace) -> int:
-    from scatterlab.render.io import check_outputs, write_image_pair
-    from scatterlab.render.progressive import ProgressiveRenderer
+    from scatterlab.cli._rendering import render_and_write
+    from scatterlab.render.io import check_outputs
     from scatterlab.render.scenes.description import save_json
     from scatterlab.render.scenes.translucent import load_scene
 
@@ -78,20 +78,13 @@ def run_render(args: argparse.Namespace) -> int:
     check_outputs(args.out, overwrite=args.overwrite)
     if args.save_scene:
         save_json(description, args.save_scene, overwrite=args.overwrite)
-    spp = args.spp if args.spp is not None or args.time_limit is not None else 64
     scene = load_scene(description, method=args.method, estimator=args.estimator, width=args.width,
                        height=args.height, surface_samples=args.surface_samples, variant=args.variant)
-    renderer = ProgressiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=args.seed)
-    try:
-        result = renderer.run(spp=spp, time_limit_s=args.time_limit, progress=not args.quiet)
-    except KeyboardInterrupt:
-        print("scatterlab: interrupted before the first pass finished; nothing written", file=sys.stderr)
-        return 130
-    files = write_image_pair(args.out, result.image, overwrite=args.overwrite)
-    state = "interrupted after" if result.interrupted else "rendered"
     how = args.method if args.method == "volume" else f"{description.model} dipole, {args.estimator} estimator"
-    print(f"{state} {result.spp} spp in {result.seconds:.1f} s ({how}); wrote {files[0]} and {files[1]}",
-          file=sys.stderr)
+    rendered = render_and_write(scene, args, default_spp=64, label=how)
+    if rendered is None:
+        return 130
+    result, files = rendered
     if args.json:
         json.dump({"method": args.method, "estimator": args.estimator if args.method == "reference" else None,
                    "model": description.model, "material": description.material, "size_m": description.size_m,

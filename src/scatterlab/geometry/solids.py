@@ -127,5 +127,25 @@ def bunny(resolution: int = 64) -> TriangleMesh:
     return normalised(gaussian_blob(_BUNNY_LOBES, resolution=resolution))
 
 
+def slab(thickness: float = 0.25) -> TriangleMesh:
+    """A square slab (a material sample, nearly semi-infinite when large): flat faces, sharp edges."""
+    if not 0.01 <= thickness <= 1.0:
+        raise ScatterLabError(f"slab thickness must be in [0.01, 1] of its width, got {thickness}")
+    vertices, normals, faces = [], [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            normal = np.zeros(3)
+            normal[axis] = sign
+            u, v = np.roll(np.eye(3), 1, axis=0)[axis], np.roll(np.eye(3), 2, axis=0)[axis]
+            corners = [normal * 0.5 + (a * u + b * v) * 0.5 for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+            first = len(vertices)
+            vertices += corners
+            normals += [normal] * 4
+            quad = [[first, first + 1, first + 2], [first, first + 2, first + 3]]
+            faces += [face[::-1] for face in quad] if sign > 0 else quad  # u × v = −normal
+    box = np.array(vertices) * np.array([1.0, 1.0, thickness])
+    return normalised(TriangleMesh(box, np.array(faces, dtype=np.int64), np.array(normals)))
+
+
 SOLIDS: dict[str, Callable[[], TriangleMesh]] = {"sphere": sphere, "torus": torus, "bunny": bunny,
-                                                  "candle": candle_holder}
+                                                  "candle": candle_holder, "slab": slab}

@@ -53,7 +53,7 @@ LIGHT_DISTANCE = 4.0
 class TranslucentScene:
     """One translucent object, a floor, one light and a camera; lengths in object sizes unless named ``_m``."""
 
-    shape: Literal["sphere", "torus", "bunny", "candle", "mesh"] = "sphere"
+    shape: Literal["sphere", "torus", "bunny", "candle", "slab", "mesh"] = "sphere"
     mesh_file: str = ""
     size_m: float = 0.05
     material: str = "marble"
@@ -110,6 +110,8 @@ PRESETS: dict[str, dict[str, Any]] = {
     "bunny": {"shape": "bunny", "material": "white grapefruit juice"},
     "ketchup": {"shape": "sphere", "material": "ketchup"},
     "skin": {"shape": "bunny", "material": "skin1"},
+    "slab": {"shape": "slab", "material": "white grapefruit juice", "size_m": 0.5, "camera_elevation_deg": 60.0,
+             "camera_distance": 1.2},
     "candle": {"shape": "candle", "material": "white grapefruit juice", "light": "point", "light_inside": True,
                "irradiance_w_per_m2": 20.0, "environment_radiance": 0.02, "camera_elevation_deg": 30.0},
 }

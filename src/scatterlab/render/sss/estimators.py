@@ -46,8 +46,6 @@ CHORD_STEP = 1e-5
 class Estimator:
     """The model, its Dr.Jit parameters and the radial sampler shared by the estimators."""
 
-    name = ""
-
     def __init__(self, medium: Medium, model: str, shape: Any, extent_m: float) -> None:
         self.medium = medium
         self.eta = medium.eta
@@ -60,7 +58,6 @@ class Estimator:
         self.object_scene = mi.load_dict({"type": "scene", "object": shape})
         self.radius = RadiusSampler(sampling_sigma(medium, extent_m), extent_m)
         self.extent = float(extent_m)
-        self._step = CHORD_STEP * self.extent
 
     def prepare(self, scene: Any, seed: int) -> None:
         """Work done once per pass before the image kernel (only the thesis estimator has some)."""
@@ -71,6 +68,7 @@ class Estimator:
         return dr.select(self._scatters > 0, value, 0.0)
 
     def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
+        """L_r(xₒ, ωₒ) at the surface interaction ``si``, seen from ``viewer`` (the previous vertex)."""
         raise NotImplementedError
 
     def _contribution(self, scene: Any, sampler: Any, xi: Any, ni: Any, xo: Any, no: Any, density: Any,
@@ -84,8 +82,6 @@ class Estimator:
 
 class ThesisEstimator(Estimator):
     """Stored surface samples with probabilistic inclusion (thesis, unbiased reference note)."""
-
-    name = "thesis"
 
     def __init__(self, medium: Medium, model: str, shape: Any, extent_m: float, *,
                  surface_samples: int = DEFAULT_SURFACE_SAMPLES, inclusion: bool = True) -> None:
@@ -135,8 +131,6 @@ class ThesisEstimator(Estimator):
 class CameraEstimator(Estimator):
     """Mertens et al. 2003: tangent-plane radius sampling, projected from the viewing point."""
 
-    name = "camera"
-
     def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
         xo, no = si.p, si.sh_frame.n
         frame = mi.Frame3f(no)
@@ -157,8 +151,6 @@ class CameraEstimator(Estimator):
 
 class ProbeEstimator(Estimator):
     """Probe rays along three axes, per-band radii, every hit weighted by the balance heuristic."""
-
-    name = "probe"
 
     @dr.syntax
     def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
@@ -186,7 +178,7 @@ class ProbeEstimator(Estimator):
                                         self._density(hit.p, hit.sh_frame.n, xo, frame), active)
             # continue along the chord itself: spawn_ray's offset along the normal would bend the
             # chord off the sampled line and bias grazing chords (their two hits lie close together)
-            ray.o = ray(hit.t + self._step)
+            ray.o = ray(hit.t + CHORD_STEP * self.extent)
             hits += 1
         return total
 

@@ -64,22 +64,22 @@ class SSSReference(mi.SamplingIntegrator):
         return super().render(scene, sensor, seed, spp, develop, evaluate)
 
     def _prepare(self, scene: Any, seed: int) -> None:
-        key = id(scene)
-        if key not in self._estimators:
-            shape = translucent_shape(scene)
-            estimator = None
-            if shape is not None:
-                material = shape.bsdf()
-                box = shape.bbox()
-                extent = float(dr.norm(box.max - box.min))
-                options = ({"surface_samples": self.surface_samples, "inclusion": self.inclusion}
-                           if self.estimator_name == "thesis" else {})
-                estimator = make_estimator(self.estimator_name, material.medium, material.model, shape, extent,
-                                           **options)
-            self._estimators[key] = (shape, estimator)
-        self._object, self._estimator = self._estimators[key]
-        if self._estimator is not None:
-            self._estimator.prepare(scene, seed)
+        """Find the translucent shape, build (once per shape) its estimator, run the pass's phase one."""
+        shape = translucent_shape(scene)
+        self._object = shape
+        self._estimator = None
+        if shape is None:
+            return
+        # keyed by the shape's id: the cached estimator holds the shape, so the id cannot be reused
+        if id(shape) not in self._estimators:
+            material = shape.bsdf()
+            box = shape.bbox()
+            options = ({"surface_samples": self.surface_samples, "inclusion": self.inclusion}
+                       if self.estimator_name == "thesis" else {})
+            self._estimators[id(shape)] = make_estimator(self.estimator_name, material.medium, material.model, shape,
+                                                         float(dr.norm(box.max - box.min)), **options)
+        self._estimator = self._estimators[id(shape)]
+        self._estimator.prepare(scene, seed)
 
     @dr.syntax
     def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> tuple:

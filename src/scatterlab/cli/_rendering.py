@@ -1,0 +1,28 @@
+"""The progressive render-and-write step shared by the rendering commands."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+
+def render_and_write(scene: Any, args: argparse.Namespace, *, default_spp: int, label: str = "") -> tuple | None:
+    """Render ``scene`` progressively (``--spp``/``--time-limit``, Ctrl-C keeps what is done) and write
+    ``--out`` as PNG + EXR; returns (result, files), or None when stopped before the first pass."""
+    from scatterlab.render.io import write_image_pair
+    from scatterlab.render.progressive import ProgressiveRenderer
+
+    spp = args.spp if args.spp is not None or args.time_limit is not None else default_spp
+    renderer = ProgressiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=args.seed)
+    try:
+        result = renderer.run(spp=spp, time_limit_s=args.time_limit, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print("scatterlab: interrupted before the first pass finished; nothing written", file=sys.stderr)
+        return None
+    files = write_image_pair(args.out, result.image, overwrite=args.overwrite)
+    state = "interrupted after" if result.interrupted else "rendered"
+    how = label or f"{result.samples_per_second / 1e6:.2f} M samples/s"
+    print(f"{state} {result.spp} spp in {result.seconds:.1f} s ({how}); wrote {files[0]} and {files[1]}",
+          file=sys.stderr)
+    return result, files
