@@ -13,6 +13,7 @@ truth's own noise contributes (from its two halves), which every model's RMSE in
     python benchmarks/sss_reference.py            # ≈ 25 min on 2 cores
     python benchmarks/sss_reference.py --quick    # ≈ 3 min
     python benchmarks/sss_reference.py --json     # JSON lines on stdout, tables on stderr
+    python benchmarks/sss_reference.py --part figure --figure benchmarks/sss_models.png   # ≈ 2 min
 """
 
 from __future__ import annotations
@@ -87,13 +88,15 @@ def _display_rmse(image: np.ndarray, truth: np.ndarray, mask: np.ndarray) -> flo
     return float(np.sqrt(np.mean((np.clip(image[mask], 0, 1) - np.clip(truth[mask], 0, 1)) ** 2)))
 
 
-def models(args) -> list[dict]:
-    records = []
-    for label, name, changes in MODEL_CASES[:2] if args.quick else MODEL_CASES:
+def models(args, cases=None) -> tuple[list[dict], dict]:
+    """Records per case, and the images (truth and each model) of the last case."""
+    records, images = [], {}
+    for label, name, changes in cases or (MODEL_CASES[:2] if args.quick else MODEL_CASES):
         description = preset(name, floor=False, **changes)
         tick = time.perf_counter()
         first, second, spp = _halves(description, args, args.volume_seconds, method="volume")
         truth = (first + second) / 2
+        images = {"volume": truth}
         mask = truth.max(axis=-1) > 1e-4
         noise = float(np.sqrt(np.mean((np.clip(first[mask], 0, 1) - np.clip(second[mask], 0, 1)) ** 2) / 4))
         record = {"part": "models", "scene": label, "material": description.material, "size_m": description.size_m,
@@ -101,17 +104,43 @@ def models(args) -> list[dict]:
         for model in MODELS:
             one, two, model_spp = _halves(replace(description, model=model), args, args.model_seconds,
                                           estimator="probe", area_lights=True)
-            record[model] = _display_rmse((one + two) / 2, truth, mask)
+            images[model] = (one + two) / 2
+            record[model] = _display_rmse(images[model], truth, mask)
             record[f"{model}_spp"] = model_spp
         records.append(record)
-    return records
+    return records, images
+
+
+def save_figure(images: dict, path: str) -> None:
+    """The truth and each model (top), and |model − truth| on the display scale (bottom)."""
+    from scatterlab.plotting import pyplot, save_figure as save
+    from scatterlab.render.io import to_srgb8
+
+    plt = pyplot()
+    figure, axes = plt.subplots(2, 1 + len(MODELS), figsize=(2.4 * (1 + len(MODELS)), 4.2))
+    truth = np.clip(images["volume"], 0, 1)
+    mask = truth.max(axis=-1) > 1e-4
+    axes[1, 0].text(0.5, 0.5, "RMSE over the object,\nimages clipped to [0, 1]", ha="center", va="center", fontsize=8)
+    for column, name in enumerate(("volume", *MODELS)):
+        axes[0, column].imshow(to_srgb8(images[name]))
+        axes[0, column].set_title("volume (truth)" if name == "volume" else f"{name} dipole" if name != "pbd"
+                                  else "photon beam diffusion", fontsize=8)
+        if name != "volume":
+            error = np.abs(np.clip(images[name], 0, 1) - truth).mean(axis=-1)
+            axes[1, column].imshow(error, cmap="magma", vmin=0, vmax=0.3)
+            axes[1, column].set_title(f"|error|, RMSE {_display_rmse(images[name], truth, mask):.3f}", fontsize=8)
+    for axis in axes.ravel():
+        axis.set_axis_off()
+    figure.suptitle("white-grapefruit bunny, 5 cm, side light: diffusion models against volume rendering", fontsize=9)
+    save(figure, path, overwrite=True)
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller images, fewer cases and shorter budgets")
     parser.add_argument("--json", action="store_true", help="JSON lines on stdout")
-    parser.add_argument("--part", choices=("estimators", "models", "both"), default="both")
+    parser.add_argument("--part", choices=("estimators", "models", "both", "figure"), default="both")
+    parser.add_argument("--figure", metavar="FILE.png", help="with --part figure: the models-vs-volume figure")
     args = parser.parse_args()
     args.width, args.height = (96, 72) if args.quick else (128, 96)
     args.reference_seconds = 20.0 if args.quick else 80.0
@@ -122,7 +151,11 @@ def main() -> int:
     if args.part in ("estimators", "both"):
         records += estimators(args)
     if args.part in ("models", "both"):
-        records += models(args)
+        records += models(args)[0]
+    if args.part == "figure":
+        case_records, images = models(args, cases=[MODEL_CASES[1]])
+        records += case_records
+        save_figure(images, args.figure or "benchmarks/sss_models.png")
     _report(records, variant, args)
     return 0
 

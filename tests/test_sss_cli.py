@@ -89,6 +89,18 @@ def test_a_user_mesh_is_fitted_to_the_requested_size(tmp_path, writer, suffix, c
     assert json.loads(out)["spp"] == 8
 
 
+def test_open_or_inside_out_meshes_are_warned_about(tmp_path):
+    from scatterlab.geometry import TriangleMesh
+
+    sphere = SOLIDS["sphere"]()
+    cases = {"open.ply": TriangleMesh(sphere.vertices, sphere.faces[1:], sphere.normals),
+             "inside_out.ply": sphere.flipped()}
+    for name, mesh in cases.items():
+        _write_ply(tmp_path / name, mesh)
+        with pytest.warns(UserWarning, match="not closed" if name == "open.ply" else "wound inwards"):
+            load_scene(preset("marble", shape="mesh", mesh_file=str(tmp_path / name)), width=8, height=6)
+
+
 def test_a_malformed_mesh_is_a_clear_error(tmp_path, cli):
     bad = tmp_path / "broken.ply"
     bad.write_text("ply\nformat ascii 1.0\nelement vertex 3\nend_header\n1 2\n")

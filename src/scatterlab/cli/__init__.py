@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from typing import Sequence
 
 from scatterlab import __version__
@@ -46,6 +47,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``scatterlab`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    warnings.formatwarning = lambda message, *_args, **_kwargs: f"scatterlab: warning: {message}\n"
     try:
         return int(args.run(args) or EXIT_OK)
     except ScatterLabError as exc:

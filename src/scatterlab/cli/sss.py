@@ -36,7 +36,7 @@ def register(groups: argparse._SubParsersAction) -> None:
                              "Fig. 9 uses 0.01, 0.1 and 1")
     render.add_argument("--light", choices=("directional", "point", "area", "environment"),
                         help="light type (default: the scene's)")
-    render.add_argument("--spp", type=positive_int, metavar="N", help="samples per pixel (default 64 unless "
+    render.add_argument("--spp", type=positive_int, metavar="N", help="samples per pixel (default 256 unless "
                                                                       "--time-limit is given)")
     render.add_argument("--time-limit", type=number(0, 1e7, low_open=True), metavar="S", help="stop after about S seconds")
     render.add_argument("--width", type=positive_int, default=256, metavar="W")
@@ -81,7 +81,7 @@ def run_render(args: argparse.Namespace) -> int:
     scene = load_scene(description, method=args.method, estimator=args.estimator, width=args.width,
                        height=args.height, surface_samples=args.surface_samples, variant=args.variant)
     how = args.method if args.method == "volume" else f"{description.model} dipole, {args.estimator} estimator"
-    rendered = render_and_write(scene, args, default_spp=64, label=how)
+    rendered = render_and_write(scene, args, default_spp=256, label=how)
     if rendered is None:
         return 130
     result, files = rendered

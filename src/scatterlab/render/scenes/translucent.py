@@ -1,7 +1,7 @@
 """Translucent objects from the materials database on a diffuse floor (the thesis' paper III scenes).
 
 A :class:`TranslucentScene` describes one object — a built-in solid (sphere, torus, bunny-like
-blob, candle holder) or a PLY/OBJ mesh the user gives — made of a measured material
+blob, candle holder, slab) or a PLY/OBJ mesh the user gives — made of a measured material
 (:mod:`scatterlab.materials.measured`), its size in metres (the thesis' Fig. 9 renders one
 material at 0.01, 0.1 and 1 m), one light and a camera. Positions are in units of the object's
 size, so a scene keeps its composition at any scale while the material's translucency changes.
@@ -20,6 +20,7 @@ Two ways to render it (:func:`load_scene`):
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
@@ -113,7 +114,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "slab": {"shape": "slab", "material": "white grapefruit juice", "size_m": 0.5, "camera_elevation_deg": 60.0,
              "camera_distance": 1.2},
     "candle": {"shape": "candle", "material": "white grapefruit juice", "light": "point", "light_inside": True,
-               "irradiance_w_per_m2": 20.0, "environment_radiance": 0.02, "camera_elevation_deg": 30.0},
+               "irradiance_w_per_m2": 8.0, "environment_radiance": 0.02, "camera_elevation_deg": 30.0},
 }
 
 
@@ -147,6 +148,7 @@ def _user_mesh(mi, description: TranslucentScene, bsdf: Any, interior: Any, lift
         probe = mi.load_dict({"type": kind, "filename": str(path)})
     except RuntimeError as exc:
         raise ScatterLabError(f"cannot read mesh {path}: {str(exc).splitlines()[-1]}") from None
+    _check_closed(mi, probe, path)
     box = probe.bbox()
     low, high = np.array(box.min), np.array(box.max)
     extent = float(np.max(high - low))
@@ -160,6 +162,25 @@ def _user_mesh(mi, description: TranslucentScene, bsdf: Any, interior: Any, lift
     if interior is not None:
         entry["interior"] = interior
     return mi.load_dict(entry)
+
+
+def _check_closed(mi, mesh: Any, path: Path) -> None:
+    """Warn when a user mesh has open edges or faces wound inwards: the BSSRDF (and the volume
+    render) assume a closed object whose normals face outwards."""
+    params = mi.traverse(mesh)
+    vertices = np.array(params["vertex_positions"], dtype=float).reshape(-1, 3)
+    faces = np.array(params["faces"], dtype=np.int64).reshape(-1, 3)
+    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    open_edges = int(np.sum(counts != 2))
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    signed_volume = float(np.sum(np.einsum("ij,ij->i", a, np.cross(b, c)))) / 6.0
+    if open_edges:
+        warnings.warn(f"{path.name} is not closed ({open_edges} edges not shared by exactly two faces): "
+                      "light may leak where the surface is open", stacklevel=3)
+    elif signed_volume < 0:
+        warnings.warn(f"{path.name} has its faces wound inwards: flip them, or the object renders black",
+                      stacklevel=3)
 
 
 @lru_cache(maxsize=8)
@@ -274,7 +295,7 @@ def scene_dict(description: TranslucentScene, *, method: str = "reference", esti
         interior = homogeneous_medium(mi, np.asarray(medium.sigma_s), np.asarray(medium.sigma_a),
                                       float(np.mean(medium.g)))
         obj = object_shape(mi, description, dielectric(mi, medium.eta, 1.0), interior)
-        integrator = {"type": "volpath_mnee", "max_depth": max_depth or 1024, "max_interfaces": 2}
+        integrator = {"type": "volpath_mnee", "max_depth": max_depth or 1024, "max_interfaces": 4}
     size, centre = description.size_m, _centre_m(description)
     eye = orbit(centre, description.camera_distance * size, description.camera_elevation_deg,
                 description.camera_azimuth_deg)

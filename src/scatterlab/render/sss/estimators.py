@@ -16,6 +16,10 @@ of incidence xᵢ:
   through the object's bounding sphere around xₒ; *every* hit along it contributes, weighted
   by the balance heuristic over 3 bands × 3 axes. Counting all hits (not one at random) makes
   the density of a hit exact, so the estimator is unbiased for any closed shape.
+
+Each returns the light samples' share of L_r and a *continuation*: a point of incidence and a
+cosine-distributed direction from which the integrator traces the rest of the incident light
+(the thesis estimator continues from a point found by probe rays).
 """
 
 from __future__ import annotations
@@ -29,7 +33,8 @@ import numpy as np
 from scatterlab.bssrdf.dipoles import MODELS, PARAMETERS
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.bssrdf.ops import drjit_ops, drjit_parameters
-from scatterlab.render.sss.sampling import RadiusSampler, incident_light, pick_channel, sampling_sigma
+from scatterlab.render.sss.sampling import (RadiusSampler, cosine_direction, incident_light, pick_channel,
+                                             sampling_sigma, surface_point)
 
 ESTIMATORS = ("probe", "camera", "thesis")
 #: Probe-ray axes: the normal and the two tangents of xₒ's frame (pbrt-v3's probabilities).
@@ -67,9 +72,27 @@ class Estimator:
         value = self._model(self.medium, xi, ni, wi, xo, no, ops=self._ops, params=self._params)
         return dr.select(self._scatters > 0, value, 0.0)
 
-    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
-        """L_r(xₒ, ωₒ) at the surface interaction ``si``, seen from ``viewer`` (the previous vertex)."""
+    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> tuple:
+        """(direct, continuation) at the surface interaction ``si`` seen from ``viewer`` (the previous vertex).
+
+        ``direct``: L_r from light samples at the points of incidence; ``continuation``: where
+        the path goes on to gather the rest of the incident light, from :meth:`_continuation`.
+        """
         raise NotImplementedError
+
+    def _continuation(self, sampler: Any, x: Any, n: Any, xo: Any, no: Any, density: Any, count: Any,
+                      active: Any) -> tuple:
+        """(interaction at xᵢ, ω, path weight, pdf(ω), valid) of a cosine-distributed continuation from xᵢ.
+
+        The path weight S_d F_t(ω) (n·ω) / (pdf(ω) pdf(xᵢ)) · count = S_d F_t π count / pdf(xᵢ), with
+        ``count`` the points of incidence this one stands for (the probe's hits).
+        """
+        active = active & (density > 0)
+        direction, pdf = cosine_direction(n, sampler.next_2d(active))
+        transmittance = 1.0 - mi.fresnel(dr.dot(direction, n), self.eta)[0]
+        weight = self.model(x, n, direction, xo, no) * (transmittance * dr.pi * count / dr.select(active, density, 1.0))
+        valid = active & (pdf > 0) & dr.all(dr.isfinite(weight)) & dr.any(weight > 0)
+        return surface_point(x, n), direction, dr.select(valid, weight, 0.0), pdf, valid
 
     def _contribution(self, scene: Any, sampler: Any, xi: Any, ni: Any, xo: Any, no: Any, density: Any,
                       active: Any) -> Any:
@@ -89,6 +112,7 @@ class ThesisEstimator(Estimator):
         self.count = int(surface_samples)
         self.inclusion = bool(inclusion)
         self.inclusion_sigma = float(np.mean(np.asarray(medium.sigma_tr)))
+        self._probe = ProbeEstimator(medium, model, shape, extent_m)
         self._points = self._normals = self._directions = self._flux = None
 
     def prepare(self, scene: Any, seed: int) -> None:
@@ -118,7 +142,9 @@ class ThesisEstimator(Estimator):
             value = self.model(xi, ni, wi, xo, no) * flux * weight
             total += dr.select(weight > 0, value, 0.0)
             j += 1
-        return total / self.count
+        # the stored points carry the direct light; the path continues from a point found by probe
+        # rays (a uniform point, as the stored ones, gave the continuation unusably heavy tails)
+        return total / self.count, self._probe.estimate(scene, sampler, si, viewer, active, light=False)[1]
 
     def _inclusion_weight(self, sampler: Any, xo: Any, xi: Any, active: Any) -> Any:
         """V(ξ, e^{−σ̄tr r}) e^{σ̄tr r}: 1/P with probability P (thesis note), or 1 without inclusion."""
@@ -146,14 +172,16 @@ class CameraEstimator(Estimator):
         jacobian = (dr.abs(dr.dot(ni, d)) * dr.squared_norm(on_plane - viewer)
                     / dr.maximum(dr.abs(dr.dot(no, d)) * dr.square(hit.t), 1e-30))
         density = self.radius.planar_density(r) * jacobian
-        return self._contribution(scene, sampler, hit.p, ni, xo, no, density, active)
+        return (self._contribution(scene, sampler, hit.p, ni, xo, no, density, active),
+                self._continuation(sampler, hit.p, ni, xo, no, density, 1.0, active))
 
 
 class ProbeEstimator(Estimator):
     """Probe rays along three axes, per-band radii, every hit weighted by the balance heuristic."""
 
     @dr.syntax
-    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
+    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any, light: bool = True) -> Any:
+        """As :meth:`Estimator.estimate`; ``light=False`` skips the light samples (continuation only)."""
         xo, no = si.p, si.sh_frame.n
         frame = mi.Frame3f(no)
         u_axis = sampler.next_1d(active)
@@ -170,17 +198,31 @@ class ProbeEstimator(Estimator):
         ray = mi.Ray3f(start, -axis)
         total = mi.Spectrum(0.0)
         hits = mi.UInt32(0)
-        active = mi.Bool(active)
-        while active & (hits < MAX_PROBE_HITS):
-            hit = self.object_scene.ray_intersect(ray, active)
-            active &= hit.is_valid()
-            total += self._contribution(scene, sampler, hit.p, hit.sh_frame.n, xo, no,
-                                        self._density(hit.p, hit.sh_frame.n, xo, frame), active)
+        chosen_p, chosen_n, chosen_density = mi.Point3f(0.0), mi.Normal3f(0.0, 0.0, 1.0), mi.Float(0.0)
+        searching = mi.Bool(active)
+        while searching & (hits < MAX_PROBE_HITS):
+            hit = self.object_scene.ray_intersect(ray, searching)
+            searching &= hit.is_valid()
+            density = self._density(hit.p, hit.sh_frame.n, xo, frame)
+            total += self._light_at_hit(scene, sampler, hit, xo, no, density, searching, light)
+            # one hit, uniform among those found (reservoir sampling), continues the path for all of them
+            hits[searching] = hits + 1
+            pick = searching & (sampler.next_1d(searching) * mi.Float(hits) < 1.0)
+            chosen_p[pick] = hit.p
+            chosen_n[pick] = hit.sh_frame.n
+            chosen_density[pick] = density
             # continue along the chord itself: spawn_ray's offset along the normal would bend the
             # chord off the sampled line and bias grazing chords (their two hits lie close together)
             ray.o = ray(hit.t + CHORD_STEP * self.extent)
-            hits += 1
-        return total
+        continuation = self._continuation(sampler, chosen_p, chosen_n, xo, no, chosen_density, mi.Float(hits),
+                                          mi.Bool(active) & (hits > 0))
+        return total, continuation
+
+    def _light_at_hit(self, scene: Any, sampler: Any, hit: Any, xo: Any, no: Any, density: Any, active: Any,
+                      light: bool) -> Any:
+        if not light:
+            return mi.Spectrum(0.0)
+        return self._contribution(scene, sampler, hit.p, hit.sh_frame.n, xo, no, density, active)
 
     def _density(self, x: Any, n: Any, xo: Any, frame: Any) -> Any:
         """Σ_axes P(axis) (1/3)Σ_c p_c(r_axis)/(2π r_axis) |n·axis|: the hit's area density."""

@@ -2,13 +2,17 @@
 
 At a translucent object (a shape with the ``bssrdf`` BSDF, :mod:`.material`) the path chooses
 reflection with the Fresnel reflectance F(ωₒ) as probability (the thesis' reference note) and
-continues specularly; otherwise it ends with the light the BSSRDF carries to the hit point,
-L_r(xₒ, ωₒ) from one of the estimators (:mod:`.estimators`) — the transmitted F_t(ωₒ) is the
+continues specularly; otherwise the estimator (:mod:`.estimators`) picks points of incidence
+xᵢ, adds the light samples' share of L_r(xₒ, ωₒ), and the path continues from one xᵢ in a
+cosine-distributed direction weighted by S_d F_t π / pdf(xᵢ), so light that reaches xᵢ after
+bounces (off the floor, say) enters the object too — the transmitted F_t(ωₒ) is the
 roulette's complement, so no weight changes. Everywhere else it is a unidirectional path
 tracer with next-event estimation and multiple importance sampling (as Mitsuba's ``path``).
 Light leaving the object reaches the rest of the scene when a path from there hits it.
 
-One translucent shape per scene; its medium and model come from its BSDF.
+Any number of translucent shapes, each a closed object with its own medium and model (from
+its BSDF); light enters and leaves the same shape. Each shape's estimator runs in the kernel
+for every path vertex (masked), so the cost grows with their number.
 """
 
 from __future__ import annotations
@@ -21,20 +25,11 @@ import mitsuba as mi
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.sss.estimators import DEFAULT_SURFACE_SAMPLES, ESTIMATORS, make_estimator
 from scatterlab.render.sss.material import BSSRDFMaterial
+from scatterlab.render.sss.sampling import power_heuristic
 
-def _mis(a: Any, b: Any) -> Any:
-    """Power heuristic (Veach 1997), as Mitsuba's path tracer."""
-    a2 = dr.square(a)
-    return dr.detach(dr.select(a > 0, a2 / (a2 + dr.square(b)), 0.0))
-
-
-def translucent_shape(scene: Any) -> Any:
-    """The scene's one shape with a ``bssrdf`` BSDF, or None."""
-    found = [shape for shape in scene.shapes() if isinstance(shape.bsdf(), BSSRDFMaterial)]
-    if len(found) > 1:
-        raise ScatterLabError(f"sss_reference renders one translucent object per scene; found {len(found)} "
-                              f"({', '.join(shape.id() for shape in found)})")
-    return found[0] if found else None
+def translucent_shapes(scene: Any) -> list:
+    """The scene's shapes with a ``bssrdf`` BSDF (each a closed object of its own)."""
+    return [shape for shape in scene.shapes() if isinstance(shape.bsdf(), BSSRDFMaterial)]
 
 
 class SSSReference(mi.SamplingIntegrator):
@@ -53,8 +48,7 @@ class SSSReference(mi.SamplingIntegrator):
         if self.max_depth < 1 or self.rr_depth < 1 or self.surface_samples < 1:
             raise ScatterLabError("sss_reference: max_depth, rr_depth and surface_samples must be ≥ 1")
         self._estimators: dict[int, Any] = {}
-        self._estimator = None
-        self._object = None
+        self._objects: list = []  # (shape, estimator) of the scene being rendered
 
     def render(self, scene: Any, sensor: Any = 0, seed: Any = 0, spp: int = 0, develop: bool = True,
                evaluate: bool = True) -> Any:
@@ -64,22 +58,20 @@ class SSSReference(mi.SamplingIntegrator):
         return super().render(scene, sensor, seed, spp, develop, evaluate)
 
     def _prepare(self, scene: Any, seed: int) -> None:
-        """Find the translucent shape, build (once per shape) its estimator, run the pass's phase one."""
-        shape = translucent_shape(scene)
-        self._object = shape
-        self._estimator = None
-        if shape is None:
-            return
-        # keyed by the shape's id: the cached estimator holds the shape, so the id cannot be reused
-        if id(shape) not in self._estimators:
-            material = shape.bsdf()
-            box = shape.bbox()
-            options = ({"surface_samples": self.surface_samples, "inclusion": self.inclusion}
-                       if self.estimator_name == "thesis" else {})
-            self._estimators[id(shape)] = make_estimator(self.estimator_name, material.medium, material.model, shape,
-                                                         float(dr.norm(box.max - box.min)), **options)
-        self._estimator = self._estimators[id(shape)]
-        self._estimator.prepare(scene, seed)
+        """Find the translucent shapes, build (once per shape) their estimators, run the pass's phase one."""
+        self._objects = []
+        for shape in translucent_shapes(scene):
+            # keyed by the shape's id: the cached estimator holds the shape, so the id cannot be reused
+            if id(shape) not in self._estimators:
+                material = shape.bsdf()
+                box = shape.bbox()
+                options = ({"surface_samples": self.surface_samples, "inclusion": self.inclusion}
+                           if self.estimator_name == "thesis" else {})
+                self._estimators[id(shape)] = make_estimator(self.estimator_name, material.medium, material.model,
+                                                             shape, float(dr.norm(box.max - box.min)), **options)
+            estimator = self._estimators[id(shape)]
+            estimator.prepare(scene, seed)
+            self._objects.append((shape, estimator))
 
     @dr.syntax
     def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> tuple:
@@ -92,7 +84,6 @@ class SSSReference(mi.SamplingIntegrator):
         prev_pdf = mi.Float(1.0)
         prev_delta = mi.Bool(True)
         ctx = mi.BSDFContext()
-        eta = self._estimator.eta if self._estimator is not None else 1.0
 
         while active:
             si = scene.ray_intersect(ray, mi.RayFlags.All, depth == 0, active)
@@ -100,16 +91,18 @@ class SSSReference(mi.SamplingIntegrator):
             # ---- emission reached by path sampling, MIS against NEE
             ds = mi.DirectionSample3f(scene, si, prev_si)
             emitter_pdf = scene.pdf_emitter_direction(prev_si, ds, ~prev_delta)
-            L += beta * _mis(prev_pdf, emitter_pdf) * ds.emitter.eval(si, active & (prev_pdf > 0))
+            L += beta * power_heuristic(prev_pdf, emitter_pdf) * ds.emitter.eval(si, active & (prev_pdf > 0))
             active &= si.is_valid() & (depth + 1 < self.max_depth)
 
             # ---- the translucent boundary: Fresnel roulette between reflection and the BSSRDF
-            translucent = self._is_translucent(si, active)
+            translucent, eta = self._boundary(si, active)
             cos_out = mi.Frame3f.cos_theta(si.wi)
             reflectance = mi.fresnel(cos_out, eta)[0]
             reflects = translucent & (sampler.next_1d(translucent) < reflectance) & (cos_out > 0)
             enters = translucent & ~reflects & (cos_out > 0)
-            L += beta * self._subsurface(scene, sampler, si, ray.o, enters)
+            direct, (entry, entry_direction, entry_weight, entry_pdf, continues) = self._subsurface(
+                scene, sampler, si, ray.o, enters)
+            L += beta * direct
 
             # ---- ordinary surfaces: next-event estimation and BSDF sampling
             ordinary = active & ~translucent
@@ -118,20 +111,26 @@ class SSSReference(mi.SamplingIntegrator):
             ds, emitter_weight = scene.sample_emitter_direction(si, sampler.next_2d(nee), True, nee)
             wo = si.to_local(ds.d)
             bsdf_value, bsdf_pdf = bsdf.eval_pdf(ctx, si, wo, nee)
-            weight = dr.select(ds.delta, 1.0, _mis(ds.pdf, bsdf_pdf))
+            weight = dr.select(ds.delta, 1.0, power_heuristic(ds.pdf, bsdf_pdf))
             L += dr.select(nee & (ds.pdf > 0), beta * weight * bsdf_value * emitter_weight, 0.0)
             bs, bsdf_weight = bsdf.sample(ctx, si, sampler.next_1d(ordinary), sampler.next_2d(ordinary), ordinary)
             ordinary &= bs.pdf > 0
 
-            # ---- next ray
+            # ---- next ray: reflected, BSDF-sampled, or on from the point of incidence xᵢ
             direction = dr.select(reflects, si.to_world(mi.reflect(si.wi)), si.to_world(bs.wo))
             ray = si.spawn_ray(direction)
             beta[ordinary] = beta * bsdf_weight
             prev_si = mi.Interaction3f(si)
             prev_pdf = dr.select(reflects, 1.0, bs.pdf)
             prev_delta = reflects | mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
-            depth[reflects | ordinary] = depth + 1
-            active = (reflects | ordinary) & dr.any(beta != 0.0)
+            continues &= enters
+            ray[continues] = entry.spawn_ray(entry_direction)
+            beta[continues] = beta * entry_weight
+            prev_si[continues] = entry
+            prev_pdf[continues] = entry_pdf
+            prev_delta &= ~continues
+            depth[reflects | ordinary | continues] = depth + 1
+            active = (reflects | ordinary | continues) & dr.any(beta != 0.0)
 
             # ---- Russian roulette on the throughput
             survive = dr.minimum(dr.max(beta), 0.95)
@@ -141,16 +140,30 @@ class SSSReference(mi.SamplingIntegrator):
 
         return L, mi.Bool(True), []
 
-    def _is_translucent(self, si: Any, active: Any) -> Any:
-        if self._object is None:
-            return mi.Bool(False)
-        return active & (si.shape == mi.ShapePtr(self._object))
+    def _boundary(self, si: Any, active: Any) -> tuple[Any, Any]:
+        """(hit a translucent object, its relative index η; 1 elsewhere)."""
+        translucent, eta = mi.Bool(False), mi.Float(1.0)
+        for shape, estimator in self._objects:
+            here = active & (si.shape == mi.ShapePtr(shape))
+            translucent |= here
+            eta[here] = estimator.eta
+        return translucent, eta
 
-    def _subsurface(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
-        """L_r(xₒ, ωₒ) from the estimator where ``active`` (the path entered the object)."""
-        if self._estimator is None:
-            return mi.Spectrum(0.0)
-        return dr.select(active, self._estimator.estimate(scene, sampler, si, viewer, active), 0.0)
+    def _subsurface(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> tuple:
+        """(direct L_r, continuation) from the estimator of the object the path entered (where ``active``)."""
+        direct = mi.Spectrum(0.0)
+        entry, direction = dr.zeros(mi.Interaction3f), mi.Vector3f(0.0, 0.0, 1.0)
+        weight, pdf, valid = mi.Spectrum(0.0), mi.Float(0.0), mi.Bool(False)
+        for shape, estimator in self._objects:
+            here = active & (si.shape == mi.ShapePtr(shape))
+            light, (point, out, factor, density, ok) = estimator.estimate(scene, sampler, si, viewer, here)
+            direct += dr.select(here, light, 0.0)
+            entry[here] = point
+            direction[here] = out
+            weight[here] = factor
+            pdf[here] = density
+            valid |= here & ok
+        return direct, (entry, direction, weight, pdf, valid)
 
     def to_string(self) -> str:
         return f"SSSReference[estimator={self.estimator_name}, max_depth={self.max_depth}]"

@@ -5,9 +5,10 @@ All three estimators (:mod:`.estimators`) estimate the same integral
     L_r(xₒ, ωₒ) = ∫_A ∫_Ω S_d(xᵢ, ωᵢ; xₒ) F_t(ωᵢ) L_i(xᵢ, ωᵢ) (nᵢ·ωᵢ) dωᵢ dA(xᵢ)
 
 (the thesis' extended rendering equation, §2.2.5.2, with the outgoing F_t(ωₒ) taken by the
-integrator's Fresnel roulette), and differ only in how they choose xᵢ. The incident light
-is the direct light of the scene's emitters at xᵢ, sampled with a shadow ray — the light
-the thesis' reference and paper III use.
+integrator's Fresnel roulette), and differ only in how they choose xᵢ. At xᵢ the incident
+light is estimated like at any path vertex: a light sample with a shadow ray, and a
+cosine-distributed direction along which the integrator continues the path (all light that
+reaches xᵢ, also after bounces off the floor), combined by multiple importance sampling.
 """
 
 from __future__ import annotations
@@ -77,15 +78,29 @@ def surface_point(p: Any, n: Any) -> Any:
     return it
 
 
+def power_heuristic(a: Any, b: Any) -> Any:
+    """Veach's power heuristic a²/(a² + b²) (0 where a = 0)."""
+    a2 = dr.square(a)
+    return dr.detach(dr.select(a > 0, a2 / (a2 + dr.square(b)), 0.0))
+
+
 def incident_light(scene: Any, p: Any, n: Any, eta: float, sample: Any, active: Any) -> tuple[Any, Any]:
-    """(ωᵢ, F_t(ωᵢ) L_i (n·ωᵢ)/pdf(ωᵢ)): one light sample with a shadow ray at xᵢ.
+    """(ωᵢ, w F_t(ωᵢ) L_i (n·ωᵢ)/pdf(ωᵢ)): one light sample with a shadow ray at xᵢ.
 
     F_t is the Fresnel transmittance into the medium of relative index η (Jensen et al. 2001,
-    Eq. 9's incoming factor).
+    Eq. 9's incoming factor); w the power-heuristic weight against the cosine-distributed
+    continuation (:func:`cosine_direction`), 1 for delta lights.
     """
     ds, weight = scene.sample_emitter_direction(surface_point(p, n), sample, True, active)
     cos_theta = dr.dot(ds.d, n)
     lit = active & (ds.pdf > 0) & (cos_theta > 0)
     transmittance = 1.0 - mi.fresnel(cos_theta, eta)[0]
-    value = dr.select(lit, weight * (transmittance * cos_theta), 0.0)
+    mis = dr.select(ds.delta, 1.0, power_heuristic(ds.pdf, cos_theta * dr.inv_pi))
+    value = dr.select(lit, weight * (transmittance * cos_theta * mis), 0.0)
     return ds.d, dr.select(dr.all(dr.isfinite(value)), value, 0.0)
+
+
+def cosine_direction(n: Any, sample: Any) -> tuple[Any, Any]:
+    """(ω, pdf) with pdf = (n·ω)/π on the hemisphere around n: where the path continues from xᵢ."""
+    local = mi.warp.square_to_cosine_hemisphere(sample)
+    return mi.Frame3f(n).to_world(local), mi.Frame3f.cos_theta(local) * dr.inv_pi
