@@ -194,3 +194,8 @@ def test_a_constant_environment_map_renders_like_a_constant_sky(tmp_path):
         images[name] = (passes.mean(axis=0), passes.std(axis=0, ddof=1) / np.sqrt(len(passes)))
     (a, sa), (b, sb) = images["map"], images["constant"]
     assert np.all(np.abs(a - b) < 4 * np.hypot(sa, sb) + 1e-3), (a, b)
+
+
+def test_cli_help_names_every_built_in_scene(cli):
+    code, out, _ = cli("sss", "render", "--help")
+    assert code == 0 and all(name in out for name in PRESETS)

@@ -23,9 +23,10 @@ def register(groups: argparse._SubParsersAction) -> None:
                     "homogeneous medium in a smooth dielectric (brute force, the physical ground truth). Writes "
                     "FILE.png (sRGB) and FILE.exr (linear).")
     render.add_argument("--scene", default="marble", metavar="NAME|FILE.json",
-                        help="a built-in scene (marble, sphere, torus, bunny, ketchup, skin, candle) or a JSON "
-                             "description (default marble)")
-    render.add_argument("--method", choices=("reference", "volume"), default="reference")
+                        help="a built-in scene (marble, sphere, torus, bunny, ketchup, skin, slab, candle) or a "
+                             "JSON description (default marble)")
+    render.add_argument("--method", choices=("reference", "volume"), default="reference",
+                        help="reference: diffusion BSSRDF (default); volume: brute-force volume rendering")
     render.add_argument("--estimator", choices=("probe", "camera", "thesis"), default="probe", help=ESTIMATOR_HELP)
     render.add_argument("--model", choices=("directional", "better", "standard", "pbd"),
                         help="BSSRDF model (default: the scene's, directional)")
