@@ -144,32 +144,32 @@ def _user_mesh(mi, description: TranslucentScene, bsdf: Any, interior: Any, lift
     if not path.is_file():
         raise ScatterLabError(f"mesh file {path} does not exist")
     kind = path.suffix.lower().lstrip(".")
-    try:
-        probe = mi.load_dict({"type": kind, "filename": str(path)})
-    except RuntimeError as exc:
-        raise ScatterLabError(f"cannot read mesh {path}: {str(exc).splitlines()[-1]}") from None
-    _check_closed(mi, probe, path)
-    box = probe.bbox()
-    low, high = np.array(box.min), np.array(box.max)
-    extent = float(np.max(high - low))
-    if not math.isfinite(extent) or extent <= 0 or probe.face_count() == 0:
-        raise ScatterLabError(f"mesh {path} has no triangles with any extent")
-    k = description.size_m / extent
-    T = mi.ScalarTransform4f
-    to_world = (T().translate([-(low[0] + high[0]) / 2 * k, -(low[1] + high[1]) / 2 * k, -low[2] * k + lift[2]])
-                .scale(k))
-    entry = {"type": kind, "filename": str(path), "to_world": to_world, "bsdf": bsdf, "id": "object"}
+    entry = {"type": kind, "filename": str(path), "bsdf": bsdf, "id": "object"}
     if interior is not None:
         entry["interior"] = interior
-    return mi.load_dict(entry)
-
-
-def _check_closed(mi, mesh: Any, path: Path) -> None:
-    """Warn when a user mesh has open edges or faces wound inwards: the BSSRDF (and the volume
-    render) assume a closed object whose normals face outwards."""
+    try:
+        mesh = mi.load_dict(entry)
+    except RuntimeError as exc:
+        raise ScatterLabError(f"cannot read mesh {path}: {str(exc).splitlines()[-1]}") from None
     params = mi.traverse(mesh)
     vertices = np.array(params["vertex_positions"], dtype=float).reshape(-1, 3)
     faces = np.array(params["faces"], dtype=np.int64).reshape(-1, 3)
+    extent = float(np.max(np.ptp(vertices, axis=0))) if len(faces) else 0.0
+    if not math.isfinite(extent) or extent <= 0:
+        raise ScatterLabError(f"mesh {path} has no triangles with any extent")
+    _check_closed(vertices, faces, path)
+    low, high = vertices.min(axis=0), vertices.max(axis=0)
+    # fit in place (a uniform scale and a shift leave the normals as they are)
+    centre = np.array([(low[0] + high[0]) / 2, (low[1] + high[1]) / 2, low[2]])
+    fitted = (vertices - centre) * (description.size_m / extent) + np.asarray(lift)
+    params["vertex_positions"] = mi.Float(fitted.astype(np.float32).ravel())
+    params.update()
+    return mesh
+
+
+def _check_closed(vertices: np.ndarray, faces: np.ndarray, path: Path) -> None:
+    """Warn when a user mesh has open edges or faces wound inwards: the BSSRDF (and the volume
+    render) assume a closed object whose normals face outwards."""
     edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
     _, counts = np.unique(edges, axis=0, return_counts=True)
     open_edges = int(np.sum(counts != 2))

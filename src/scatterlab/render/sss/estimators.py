@@ -33,8 +33,8 @@ import numpy as np
 from scatterlab.bssrdf.dipoles import MODELS, PARAMETERS
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.bssrdf.ops import drjit_ops, drjit_parameters
-from scatterlab.render.sss.sampling import (RadiusSampler, cosine_direction, incident_light, pick_channel,
-                                             sampling_sigma, surface_point)
+from scatterlab.render.sss.sampling import (RadiusSampler, cosine_direction, fresnel_transmittance, incident_light,
+                                             pick_channel, sampling_sigma, surface_point)
 
 ESTIMATORS = ("probe", "camera", "thesis")
 #: Probe-ray axes: the normal and the two tangents of xₒ's frame (pbrt-v3's probabilities).
@@ -89,7 +89,7 @@ class Estimator:
         """
         active = active & (density > 0)
         direction, pdf = cosine_direction(n, sampler.next_2d(active))
-        transmittance = 1.0 - mi.fresnel(dr.dot(direction, n), self.eta)[0]
+        transmittance = fresnel_transmittance(dr.dot(direction, n), self.eta)
         weight = self.model(x, n, direction, xo, no) * (transmittance * dr.pi * count / dr.select(active, density, 1.0))
         valid = active & (pdf > 0) & dr.all(dr.isfinite(weight)) & dr.any(weight > 0)
         return surface_point(x, n), direction, dr.select(valid, weight, 0.0), pdf, valid
@@ -101,57 +101,6 @@ class Estimator:
         wi, irradiance = incident_light(scene, xi, ni, self.eta, sampler.next_2d(active), active)
         value = self.model(xi, ni, wi, xo, no) * irradiance / dr.select(active, density, 1.0)
         return dr.select(active & dr.all(dr.isfinite(value)), value, 0.0)
-
-
-class ThesisEstimator(Estimator):
-    """Stored surface samples with probabilistic inclusion (thesis, unbiased reference note)."""
-
-    def __init__(self, medium: Medium, model: str, shape: Any, extent_m: float, *,
-                 surface_samples: int = DEFAULT_SURFACE_SAMPLES, inclusion: bool = True) -> None:
-        super().__init__(medium, model, shape, extent_m)
-        self.count = int(surface_samples)
-        self.inclusion = bool(inclusion)
-        self.inclusion_sigma = float(np.mean(np.asarray(medium.sigma_tr)))
-        self._probe = ProbeEstimator(medium, model, shape, extent_m)
-        self._points = self._normals = self._directions = self._flux = None
-
-    def prepare(self, scene: Any, seed: int) -> None:
-        """Phase one: M points uniform by area (pdf 1/A), one light sample each, Φ = E·A."""
-        index = dr.arange(mi.UInt32, self.count)
-        state, sequence = mi.sample_tea_32(dr.opaque(mi.UInt32, int(seed)), index)
-        rng = mi.PCG32(size=self.count, initstate=mi.UInt64(state), initseq=mi.UInt64(sequence))
-        ps = self.shape.sample_position(0.0, mi.Point2f(rng.next_float32(), rng.next_float32()))
-        wi, irradiance = incident_light(scene, ps.p, ps.n, self.eta, mi.Point2f(rng.next_float32(), rng.next_float32()),
-                                        mi.Bool(True))
-        self._points, self._normals, self._directions = ps.p, ps.n, wi
-        self._flux = irradiance / ps.pdf
-        dr.eval(self._points, self._normals, self._directions, self._flux)
-
-    @dr.syntax
-    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
-        xo, no = si.p, si.sh_frame.n
-        total = mi.Spectrum(0.0)
-        j = mi.UInt32(0)
-        active = mi.Bool(active)
-        while active & (j < self.count):
-            xi = dr.gather(mi.Point3f, self._points, j, active)
-            ni = dr.gather(mi.Normal3f, self._normals, j, active)
-            wi = dr.gather(mi.Vector3f, self._directions, j, active)
-            flux = dr.gather(mi.Spectrum, self._flux, j, active)
-            weight = self._inclusion_weight(sampler, xo, xi, active)
-            value = self.model(xi, ni, wi, xo, no) * flux * weight
-            total += dr.select(weight > 0, value, 0.0)
-            j += 1
-        # the stored points carry the direct light; the path continues from a point found by probe
-        # rays (a uniform point, as the stored ones, gave the continuation unusably heavy tails)
-        return total / self.count, self._probe.estimate(scene, sampler, si, viewer, active, light=False)[1]
-
-    def _inclusion_weight(self, sampler: Any, xo: Any, xi: Any, active: Any) -> Any:
-        """V(ξ, e^{−σ̄tr r}) e^{σ̄tr r}: 1/P with probability P (thesis note), or 1 without inclusion."""
-        if not self.inclusion:
-            return mi.Float(1.0)
-        keep = dr.exp(-self.inclusion_sigma * dr.norm(xo - xi))
-        return dr.select(sampler.next_1d(active) < keep, dr.rcp(keep), 0.0)
 
 
 class CameraEstimator(Estimator):
@@ -233,6 +182,60 @@ class ProbeEstimator(Estimator):
             projected = dr.sqrt(dr.maximum(dr.squared_norm(offset) - dr.square(along), 0.0))
             density += probability * self.radius.planar_density(projected) * dr.abs(dr.dot(n, axis))
         return density
+
+
+class ThesisEstimator(ProbeEstimator):
+    """Stored surface samples with probabilistic inclusion (thesis, unbiased reference note).
+
+    The stored points carry the direct light; the path continues from a point found by the
+    probe rays of the parent class (a uniform point, as the stored ones, gave the continuation
+    unusably heavy tails).
+    """
+
+    def __init__(self, medium: Medium, model: str, shape: Any, extent_m: float, *,
+                 surface_samples: int = DEFAULT_SURFACE_SAMPLES, inclusion: bool = True) -> None:
+        super().__init__(medium, model, shape, extent_m)
+        self.count = int(surface_samples)
+        self.inclusion = bool(inclusion)
+        self.inclusion_sigma = float(np.mean(np.asarray(medium.sigma_tr)))
+        self._points = self._normals = self._directions = self._flux = None
+
+    def prepare(self, scene: Any, seed: int) -> None:
+        """Phase one: M points uniform by area (pdf 1/A), one light sample each, Φ = E·A."""
+        index = dr.arange(mi.UInt32, self.count)
+        state, sequence = mi.sample_tea_32(dr.opaque(mi.UInt32, int(seed)), index)
+        rng = mi.PCG32(size=self.count, initstate=mi.UInt64(state), initseq=mi.UInt64(sequence))
+        ps = self.shape.sample_position(0.0, mi.Point2f(rng.next_float32(), rng.next_float32()))
+        wi, irradiance = incident_light(scene, ps.p, ps.n, self.eta, mi.Point2f(rng.next_float32(), rng.next_float32()),
+                                        mi.Bool(True))
+        self._points, self._normals, self._directions = ps.p, ps.n, wi
+        self._flux = irradiance / ps.pdf
+        dr.eval(self._points, self._normals, self._directions, self._flux)
+
+    @dr.syntax
+    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
+        xo, no = si.p, si.sh_frame.n
+        total = mi.Spectrum(0.0)
+        j = mi.UInt32(0)
+        active = mi.Bool(active)
+        while active & (j < self.count):
+            xi = dr.gather(mi.Point3f, self._points, j, active)
+            ni = dr.gather(mi.Normal3f, self._normals, j, active)
+            wi = dr.gather(mi.Vector3f, self._directions, j, active)
+            flux = dr.gather(mi.Spectrum, self._flux, j, active)
+            weight = self._inclusion_weight(sampler, xo, xi, active)
+            value = self.model(xi, ni, wi, xo, no) * flux * weight
+            total += dr.select(weight > 0, value, 0.0)
+            j += 1
+        return total / self.count, ProbeEstimator.estimate(self, scene, sampler, si, viewer, active, light=False)[1]
+
+    def _inclusion_weight(self, sampler: Any, xo: Any, xi: Any, active: Any) -> Any:
+        """V(ξ, e^{−σ̄tr r}) e^{σ̄tr r}: 1/P with probability P (thesis note), or 1 without inclusion."""
+        if not self.inclusion:
+            return mi.Float(1.0)
+        keep = dr.exp(-self.inclusion_sigma * dr.norm(xo - xi))
+        return dr.select(sampler.next_1d(active) < keep, dr.rcp(keep), 0.0)
+
 
 
 def make_estimator(name: str, medium: Medium, model: str, shape: Any, extent_m: float, **options: Any) -> Estimator:

@@ -27,6 +27,7 @@ from scatterlab.render.sss.estimators import DEFAULT_SURFACE_SAMPLES, ESTIMATORS
 from scatterlab.render.sss.material import BSSRDFMaterial
 from scatterlab.render.sss.sampling import power_heuristic
 
+
 def translucent_shapes(scene: Any) -> list:
     """The scene's shapes with a ``bssrdf`` BSDF (each a closed object of its own)."""
     return [shape for shape in scene.shapes() if isinstance(shape.bsdf(), BSSRDFMaterial)]
@@ -95,13 +96,13 @@ class SSSReference(mi.SamplingIntegrator):
             active &= si.is_valid() & (depth + 1 < self.max_depth)
 
             # ---- the translucent boundary: Fresnel roulette between reflection and the BSSRDF
-            translucent, eta = self._boundary(si, active)
+            hits, translucent, eta = self._boundary(si, active)
             cos_out = mi.Frame3f.cos_theta(si.wi)
             reflectance = mi.fresnel(cos_out, eta)[0]
             reflects = translucent & (sampler.next_1d(translucent) < reflectance) & (cos_out > 0)
             enters = translucent & ~reflects & (cos_out > 0)
             direct, (entry, entry_direction, entry_weight, entry_pdf, continues) = self._subsurface(
-                scene, sampler, si, ray.o, enters)
+                scene, sampler, si, ray.o, hits, enters)
             L += beta * direct
 
             # ---- ordinary surfaces: next-event estimation and BSDF sampling
@@ -140,22 +141,22 @@ class SSSReference(mi.SamplingIntegrator):
 
         return L, mi.Bool(True), []
 
-    def _boundary(self, si: Any, active: Any) -> tuple[Any, Any]:
-        """(hit a translucent object, its relative index η; 1 elsewhere)."""
+    def _boundary(self, si: Any, active: Any) -> tuple[list, Any, Any]:
+        """(per translucent object: hit it, hit any of them, the hit one's relative index η; 1 elsewhere)."""
+        hits = [active & (si.shape == mi.ShapePtr(shape)) for shape, _ in self._objects]
         translucent, eta = mi.Bool(False), mi.Float(1.0)
-        for shape, estimator in self._objects:
-            here = active & (si.shape == mi.ShapePtr(shape))
+        for here, (_, estimator) in zip(hits, self._objects):
             translucent |= here
             eta[here] = estimator.eta
-        return translucent, eta
+        return hits, translucent, eta
 
-    def _subsurface(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> tuple:
+    def _subsurface(self, scene: Any, sampler: Any, si: Any, viewer: Any, hits: list, active: Any) -> tuple:
         """(direct L_r, continuation) from the estimator of the object the path entered (where ``active``)."""
         direct = mi.Spectrum(0.0)
         entry, direction = dr.zeros(mi.Interaction3f), mi.Vector3f(0.0, 0.0, 1.0)
         weight, pdf, valid = mi.Spectrum(0.0), mi.Float(0.0), mi.Bool(False)
-        for shape, estimator in self._objects:
-            here = active & (si.shape == mi.ShapePtr(shape))
+        for hit, (_, estimator) in zip(hits, self._objects):
+            here = active & hit
             light, (point, out, factor, density, ok) = estimator.estimate(scene, sampler, si, viewer, here)
             direct += dr.select(here, light, 0.0)
             entry[here] = point

@@ -19,6 +19,7 @@ from scatterlab.bssrdf.dipoles import MODELS
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
 
+
 class BSSRDFMaterial(mi.BSDF):
     """Fresnel reflection of a smooth boundary (Mitsuba's ``fresnel``); the interior is the integrator's."""
 

@@ -78,6 +78,11 @@ def surface_point(p: Any, n: Any) -> Any:
     return it
 
 
+def fresnel_transmittance(cos_theta: Any, eta: Any) -> Any:
+    """1 − F(cos θ, η): the share of light crossing a smooth boundary into the medium of relative index η."""
+    return 1.0 - mi.fresnel(cos_theta, eta)[0]
+
+
 def power_heuristic(a: Any, b: Any) -> Any:
     """Veach's power heuristic a²/(a² + b²) (0 where a = 0)."""
     a2 = dr.square(a)
@@ -94,7 +99,7 @@ def incident_light(scene: Any, p: Any, n: Any, eta: float, sample: Any, active: 
     ds, weight = scene.sample_emitter_direction(surface_point(p, n), sample, True, active)
     cos_theta = dr.dot(ds.d, n)
     lit = active & (ds.pdf > 0) & (cos_theta > 0)
-    transmittance = 1.0 - mi.fresnel(cos_theta, eta)[0]
+    transmittance = fresnel_transmittance(cos_theta, eta)
     mis = dr.select(ds.delta, 1.0, power_heuristic(ds.pdf, cos_theta * dr.inv_pi))
     value = dr.select(lit, weight * (transmittance * cos_theta * mis), 0.0)
     return ds.d, dr.select(dr.all(dr.isfinite(value)), value, 0.0)
