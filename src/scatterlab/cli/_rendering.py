@@ -7,14 +7,19 @@ import sys
 from typing import Any
 
 
-def render_and_write(scene: Any, args: argparse.Namespace, *, default_spp: int, label: str = "") -> tuple | None:
+def render_and_write(scene: Any, args: argparse.Namespace, *, default_spp: int, label: str = "",
+                     renderer: Any = None) -> tuple | None:
     """Render ``scene`` progressively (``--spp``/``--time-limit``, Ctrl-C keeps what is done) and write
-    ``--out`` as PNG + EXR; returns (result, files), or None when stopped before the first pass."""
+    ``--out`` as PNG + EXR; returns (result, files), or None when stopped before the first pass.
+
+    ``renderer`` replaces the default :class:`ProgressiveRenderer` of ``scene`` (e.g. the maps renderer).
+    """
     from scatterlab.render.io import write_image_pair
     from scatterlab.render.progressive import ProgressiveRenderer
 
     spp = args.spp if args.spp is not None or args.time_limit is not None else default_spp
-    renderer = ProgressiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=args.seed)
+    if renderer is None:
+        renderer = ProgressiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=args.seed)
     try:
         result = renderer.run(spp=spp, time_limit_s=args.time_limit, progress=not args.quiet)
     except KeyboardInterrupt:

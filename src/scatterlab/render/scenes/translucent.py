@@ -10,6 +10,8 @@ Two ways to render it (:func:`load_scene`):
 
 * ``reference`` — the object's boundary carries a diffusion BSSRDF (``bssrdf`` BSDF) and the
   ``sss_reference`` integrator estimates the subsurface light (:mod:`scatterlab.render.sss`);
+* ``maps`` — the same boundary, with the ``sss_maps`` composition of the scattered-radiosity
+  maps technique (:mod:`scatterlab.render.sss_maps`; render it with its ``MapsRenderer``);
 * ``volume`` — the object is a homogeneous medium inside a smooth dielectric, rendered by the
   volumetric path tracer ``volpath_mnee``: the physical ground truth every diffusion model
   approximates. Its next-event estimation through the boundary needs area emitters, so a
@@ -33,13 +35,17 @@ from scatterlab.bssrdf.dipoles import MODELS
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
 from scatterlab.geometry import TriangleMesh
-from scatterlab.geometry.solids import CANDLE_WALL, SOLIDS, candle_light_position
+from scatterlab.geometry.solids import CANDLE_WALL, SOLIDS, animated_blob, candle_light_position
 from scatterlab.materials.measured import material
 from scatterlab.render.scenes.building import dielectric, homogeneous_medium, orbit
 
 SHAPES = (*SOLIDS, "mesh")
 LIGHTS = ("directional", "point", "area", "environment")
-METHODS = ("reference", "volume")
+METHODS = ("reference", "maps", "volume")
+#: Fields that only move the camera: changing them keeps the scattered-radiosity maps.
+CAMERA_FIELDS = ("camera_elevation_deg", "camera_azimuth_deg", "camera_distance", "fov_deg")
+#: Fields that only move or deform the object (its animation time).
+MOTION_FIELDS = ("time_s",)
 #: The directional light's stand-in for ``volume`` renders (the sun is 0.27°).
 SUN_ANGULAR_RADIUS_DEG = 1.0
 #: A point light's stand-in for ``volume`` renders: a sphere of this radius (in object sizes).
@@ -54,7 +60,7 @@ LIGHT_DISTANCE = 4.0
 class TranslucentScene:
     """One translucent object, a floor, one light and a camera; lengths in object sizes unless named ``_m``."""
 
-    shape: Literal["sphere", "torus", "bunny", "candle", "slab", "mesh"] = "sphere"
+    shape: Literal["sphere", "torus", "bunny", "candle", "slab", "blob", "mesh"] = "sphere"
     mesh_file: str = ""
     size_m: float = 0.05
     material: str = "marble"
@@ -73,13 +79,16 @@ class TranslucentScene:
     camera_azimuth_deg: float = 0.0
     camera_distance: float = 3.2
     fov_deg: float = 30.0
+    time_s: float = 0.0
+    spin_deg_per_s: float = 0.0
 
     def __post_init__(self) -> None:
         check_fields(self, "scene", {
             "size_m": (1e-4, 100.0, "m"), "material_scale": (1e-6, 1e6), "light_elevation_deg": (-90.0, 90.0),
             "light_azimuth_deg": (-360.0, 360.0), "irradiance_w_per_m2": (0.0, 1e6), "environment_radiance": (0.0, 1e6),
             "floor_albedo": (0.0, 1.0), "camera_elevation_deg": (-89.0, 89.0), "camera_azimuth_deg": (-360.0, 360.0),
-            "camera_distance": (0.6, 1000.0), "fov_deg": (1.0, 150.0),
+            "camera_distance": (0.6, 1000.0), "fov_deg": (1.0, 150.0), "time_s": (0.0, 1e6, "s"),
+            "spin_deg_per_s": (-3600.0, 3600.0),
         })
         if self.shape not in SHAPES:
             raise ScatterLabError(f"unknown shape {self.shape!r}; choose one of {', '.join(SHAPES)}")
@@ -115,6 +124,7 @@ PRESETS: dict[str, dict[str, Any]] = {
              "camera_distance": 1.2},
     "candle": {"shape": "candle", "material": "white grapefruit juice", "light": "point", "light_inside": True,
                "irradiance_w_per_m2": 8.0, "environment_radiance": 0.02, "camera_elevation_deg": 30.0},
+    "blob": {"shape": "blob", "material": "regular soy milk", "light_elevation_deg": 50.0, "camera_elevation_deg": 25.0},
 }
 
 
@@ -126,19 +136,32 @@ def preset(name: str, **changes: Any) -> TranslucentScene:
 
 
 def object_shape(mi, description: TranslucentScene, bsdf: Any, interior: Any = None) -> Any:
-    """The object as a Mitsuba shape, scaled to ``size_m`` and resting on the floor."""
+    """The object as a Mitsuba shape, scaled to ``size_m``, resting on the floor, posed at ``time_s``."""
     from scatterlab.render.shapes import mitsuba_mesh
 
-    size = description.size_m
-    lift = (0.0, 0.0, FLOOR_GAP * size)
     if description.shape != "mesh":
-        mesh = _solid(description.shape)
-        scaled = TriangleMesh(mesh.vertices * size, mesh.faces, mesh.normals)
-        return mitsuba_mesh(scaled, "object", bsdf=bsdf, interior=interior, offset_m=lift)
-    return _user_mesh(mi, description, bsdf, interior, lift)
+        return mitsuba_mesh(object_mesh(description), "object", bsdf=bsdf, interior=interior)
+    return _user_mesh(mi, description, bsdf, interior)
 
 
-def _user_mesh(mi, description: TranslucentScene, bsdf: Any, interior: Any, lift: tuple) -> Any:
+def object_mesh(description: TranslucentScene) -> TriangleMesh:
+    """A built-in solid in metres, in its place at ``time_s`` (the blob deforms, ``spin_deg_per_s`` turns it)."""
+    if description.shape == "mesh":
+        raise ScatterLabError("object_mesh builds the built-in solids; a user mesh is read by object_shape")
+    mesh = animated_blob(description.time_s) if description.shape == "blob" else _solid(description.shape)
+    return _posed(mesh.vertices * description.size_m, mesh.normals, mesh.faces, description)
+
+
+def _posed(vertices: np.ndarray, normals: np.ndarray, faces: np.ndarray, description: TranslucentScene) -> TriangleMesh:
+    """Turned by spin·time about the vertical axis and lifted by the floor gap (a rigid motion)."""
+    angle = math.radians(description.spin_deg_per_s * description.time_s)
+    c, s = math.cos(angle), math.sin(angle)
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    lift = np.array([0.0, 0.0, FLOOR_GAP * description.size_m])
+    return TriangleMesh(vertices @ turn.T + lift, faces, normals @ turn.T)
+
+
+def _user_mesh(mi, description: TranslucentScene, bsdf: Any, interior: Any) -> Any:
     """A PLY/OBJ file, fitted like the built-in solids (largest side = size, centred, on the floor)."""
     path = Path(description.mesh_file)
     if not path.is_file():
@@ -161,8 +184,11 @@ def _user_mesh(mi, description: TranslucentScene, bsdf: Any, interior: Any, lift
     low, high = vertices.min(axis=0), vertices.max(axis=0)
     # fit in place (a uniform scale and a shift leave the normals as they are)
     centre = np.array([(low[0] + high[0]) / 2, (low[1] + high[1]) / 2, low[2]])
-    fitted = (vertices - centre) * (description.size_m / extent) + np.asarray(lift)
-    params["vertex_positions"] = mi.Float(fitted.astype(np.float32).ravel())
+    normals = np.array(params["vertex_normals"], dtype=float).reshape(-1, 3)
+    fitted = _posed((vertices - centre) * (description.size_m / extent), normals, faces, description)
+    params["vertex_positions"] = mi.Float(fitted.vertices.astype(np.float32).ravel())
+    if len(normals):
+        params["vertex_normals"] = mi.Float(fitted.normals.astype(np.float32).ravel())
     params.update()
     return mesh
 
@@ -189,34 +215,51 @@ def _solid(name: str) -> TriangleMesh:
 
 
 def _object_height(description: TranslucentScene) -> float:
-    """The object's height in object sizes (1 for a mesh; the camera aims at half of it)."""
-    return 1.0 if description.shape == "mesh" else float(_solid(description.shape).vertices[:, 2].max())
+    """The object's height in object sizes (1 for a mesh and the blob; the camera aims at half of it)."""
+    if description.shape in ("mesh", "blob"):
+        return 1.0
+    return float(_solid(description.shape).vertices[:, 2].max())
 
 
 def _centre_m(description: TranslucentScene) -> np.ndarray:
     return np.array([0.0, 0.0, 0.5 * _object_height(description) * description.size_m])
 
 
-def _light_dicts(mi, description: TranslucentScene, area_lights: bool) -> dict:
-    """The scene's emitters; ``area_lights`` replaces delta lights by small area lights of equal effect."""
+def light_geometry(description: TranslucentScene) -> tuple[str, np.ndarray, float] | None:
+    """(kind, where, strength) of the main light: ("directional", unit vector towards it, irradiance W/m²)
+    or ("point"/"area", position m, intensity W/sr giving the scene's irradiance at the reference
+    distance); None without one."""
     size, centre, E = description.size_m, _centre_m(description), description.irradiance_w_per_m2
     towards = orbit(np.zeros(3), 1.0, description.light_elevation_deg, description.light_azimuth_deg)
+    if E <= 0 or description.light == "environment":
+        return None
+    if description.light == "directional":
+        return "directional", towards, E
+    if description.light_inside:
+        position = candle_light_position() * size + np.array([0.0, 0.0, FLOOR_GAP * size])
+        distance = (0.5 - CANDLE_WALL) * size  # to the inner wall of the holder
+    else:
+        position, distance = centre + LIGHT_DISTANCE * size * towards, LIGHT_DISTANCE * size
+    return description.light, position, E * distance**2
+
+
+def _light_dicts(mi, description: TranslucentScene, area_lights: bool) -> dict:
+    """The scene's emitters; ``area_lights`` replaces delta lights by small area lights of equal effect."""
+    size, centre = description.size_m, _centre_m(description)
     lights: dict[str, Any] = {}
-    if description.light == "directional" and E > 0:
+    main = light_geometry(description)
+    if main is not None and main[0] == "directional":
+        _, towards, E = main
         if not area_lights:
             lights["light"] = {"type": "directional", "direction": (-towards).tolist(), "irradiance": E}
         else:
             lights["light"] = _sun_disk(mi, centre, towards, E, size)
-    elif description.light in ("point", "area") and E > 0:
-        if description.light_inside:
-            position = candle_light_position() * size + np.array([0.0, 0.0, FLOOR_GAP * size])
-            distance = (0.5 - CANDLE_WALL) * size  # to the inner wall of the holder
-        else:
-            position, distance = centre + LIGHT_DISTANCE * size * towards, LIGHT_DISTANCE * size
-        intensity = E * distance**2  # W/sr giving irradiance E at the reference distance
-        if description.light == "area":
+    elif main is not None:
+        kind, position, intensity = main
+        if kind == "area":
             side = size  # a square of one object size facing the object: L = I / A
-            frame = mi.ScalarTransform4f().look_at(origin=position.tolist(), target=centre.tolist(), up=_up(towards))
+            frame = mi.ScalarTransform4f().look_at(origin=position.tolist(), target=centre.tolist(),
+                                                   up=_up((position - centre) / np.linalg.norm(position - centre)))
             lights["light"] = {"type": "rectangle", "to_world": frame @ mi.ScalarTransform4f().scale(side / 2),
                                "emitter": {"type": "area", "radiance": intensity / side**2},
                                "bsdf": {"type": "diffuse", "reflectance": 0.0}}
@@ -285,28 +328,24 @@ def scene_dict(description: TranslucentScene, *, method: str = "reference", esti
     if estimator not in ESTIMATORS:
         raise ScatterLabError(f"unknown BSSRDF estimator {estimator!r}; choose one of {', '.join(ESTIMATORS)}")
     medium = description.medium()
-    if method == "reference":
+    if method in ("reference", "maps"):
         bsdf = mi.load_dict(plugin_dict(medium, description.model))
         obj = object_shape(mi, description, bsdf)
         integrator = {"type": "sss_reference", "estimator": estimator, "max_depth": max_depth or 16}
         if surface_samples:
             integrator["surface_samples"] = int(surface_samples)
+        if method == "maps":
+            integrator = {"type": "sss_maps", "max_depth": max_depth or 4}
     else:
         interior = homogeneous_medium(mi, np.asarray(medium.sigma_s), np.asarray(medium.sigma_a),
                                       float(np.mean(medium.g)))
         obj = object_shape(mi, description, dielectric(mi, medium.eta, 1.0), interior)
         integrator = {"type": "volpath_mnee", "max_depth": max_depth or 1024, "max_interfaces": 4}
-    size, centre = description.size_m, _centre_m(description)
-    eye = orbit(centre, description.camera_distance * size, description.camera_elevation_deg,
-                description.camera_azimuth_deg)
+    size = description.size_m
     scene: dict[str, Any] = {
         "type": "scene",
         "integrator": integrator,
-        "sensor": {"type": "perspective", "fov": description.fov_deg, "fov_axis": "x", "near_clip": 1e-3 * size,
-                   "to_world": mi.ScalarTransform4f().look_at(origin=eye.tolist(), target=centre.tolist(), up=[0, 0, 1]),
-                   "film": {"type": "hdrfilm", "width": int(width), "height": int(height), "pixel_format": "rgb",
-                            "rfilter": {"type": "box"}},
-                   "sampler": {"type": "independent", "sample_count": 4}},
+        "sensor": sensor_dict(description, width, height),
         "object": obj,
         **_light_dicts(mi, description, method == "volume" if area_lights is None else area_lights),
     }
@@ -315,6 +354,21 @@ def scene_dict(description: TranslucentScene, *, method: str = "reference", esti
                           "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb",
                                                                         "value": [description.floor_albedo] * 3}}}
     return scene
+
+
+def sensor_dict(description: TranslucentScene, width: int, height: int) -> dict:
+    """The scene's pinhole camera with a box-filtered RGB film (Mitsuba dictionary)."""
+    from scatterlab.render.backend import mitsuba
+
+    mi = mitsuba()
+    size, centre = description.size_m, _centre_m(description)
+    eye = orbit(centre, description.camera_distance * size, description.camera_elevation_deg,
+                description.camera_azimuth_deg)
+    return {"type": "perspective", "fov": description.fov_deg, "fov_axis": "x", "near_clip": 1e-3 * size,
+            "to_world": mi.ScalarTransform4f().look_at(origin=eye.tolist(), target=centre.tolist(), up=[0, 0, 1]),
+            "film": {"type": "hdrfilm", "width": int(width), "height": int(height), "pixel_format": "rgb",
+                     "rfilter": {"type": "box"}},
+            "sampler": {"type": "independent", "sample_count": 4}}
 
 
 def load_scene(description: TranslucentScene, **options: Any) -> Any:

@@ -30,9 +30,8 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from scatterlab.bssrdf.dipoles import MODELS, PARAMETERS
 from scatterlab.bssrdf.medium import Medium
-from scatterlab.bssrdf.ops import drjit_ops, drjit_parameters
+from scatterlab.render.sss.model import ModelEvaluator
 from scatterlab.render.sss.sampling import (RadiusSampler, cosine_direction, fresnel_transmittance, incident_light,
                                              pick_channel, sampling_sigma, surface_point)
 
@@ -54,11 +53,7 @@ class Estimator:
     def __init__(self, medium: Medium, model: str, shape: Any, extent_m: float) -> None:
         self.medium = medium
         self.eta = medium.eta
-        self._model = MODELS[model]
-        with np.errstate(divide="ignore", invalid="ignore"):  # α′ = 0 makes d_e infinite: masked below
-            self._params = drjit_parameters(PARAMETERS[model](medium))
-        self._scatters = mi.Color3f(*(float(a > 0) for a in np.asarray(medium.reduced_albedo)))
-        self._ops = drjit_ops()
+        self.model = ModelEvaluator(medium, model)
         self.shape = shape
         self.object_scene = mi.load_dict({"type": "scene", "object": shape})
         self.radius = RadiusSampler(sampling_sigma(medium, extent_m), extent_m)
@@ -66,11 +61,6 @@ class Estimator:
 
     def prepare(self, scene: Any, seed: int) -> None:
         """Work done once per pass before the image kernel (only the thesis estimator has some)."""
-
-    def model(self, xi: Any, ni: Any, wi: Any, xo: Any, no: Any) -> Any:
-        """S_d(xᵢ, ωᵢ; xₒ) in m⁻² sr⁻¹ (no Fresnel factors); 0 in a band that does not scatter."""
-        value = self._model(self.medium, xi, ni, wi, xo, no, ops=self._ops, params=self._params)
-        return dr.select(self._scatters > 0, value, 0.0)
 
     def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> tuple:
         """(direct, continuation) at the surface interaction ``si`` seen from ``viewer`` (the previous vertex).

@@ -36,9 +36,10 @@ class RadiusSampler:
     """
 
     def __init__(self, sigma: np.ndarray, extent_m: float) -> None:
-        self.sigma = [float(s) for s in sigma]
-        self.extent = float(extent_m)
-        self.mass = [float(-np.expm1(-s * self.extent)) for s in self.sigma]
+        # kernel inputs, not constants: a deforming object changes them every frame (no recompiles)
+        self.sigma = [dr.opaque(mi.Float, float(s)) for s in sigma]
+        self.extent = dr.opaque(mi.Float, float(extent_m))
+        self.mass = [dr.opaque(mi.Float, float(-np.expm1(-s * extent_m))) for s in sigma]
 
     def sample(self, channel: Any, u: Any) -> Any:
         """r for the chosen channel (UInt32 in 0..2) by inverting the truncated exponential."""
@@ -54,8 +55,8 @@ class RadiusSampler:
         return dr.select(inside, total / (3.0 * dr.two_pi * dr.maximum(r, 1e-30)), 0.0)
 
     def _pick(self, channel: Any) -> tuple[Any, Any]:
-        sigma = mi.Float(self.sigma[0])
-        mass = mi.Float(self.mass[0])
+        sigma = dr.select(channel == 0, self.sigma[0], 0.0)
+        mass = dr.select(channel == 0, self.mass[0], 1.0)
         for c in (1, 2):
             sigma[channel == c] = self.sigma[c]
             mass[channel == c] = self.mass[c]
