@@ -112,7 +112,7 @@ def test_a_malformed_mesh_is_a_clear_error(tmp_path, cli):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("method,estimator", [("reference", "probe"), ("reference", "camera"),
-                                              ("reference", "thesis"), ("volume", "probe")])
+                                              ("reference", "thesis"), ("volume", "probe"), ("maps", "probe")])
 def test_cli_renders_each_method_and_estimator(tmp_path, cli, method, estimator):
     out = tmp_path / "render.png"
     code, stdout, err = cli("sss", "render", "--scene", "torus", "--method", method, "--estimator", estimator,
@@ -199,3 +199,59 @@ def test_a_constant_environment_map_renders_like_a_constant_sky(tmp_path):
 def test_cli_help_names_every_built_in_scene(cli):
     code, out, _ = cli("sss", "render", "--help")
     assert code == 0 and all(name in out for name in PRESETS)
+
+
+@pytest.mark.slow
+def test_cli_maps_render_reports_the_step_breakdown(tmp_path, cli):
+    out = tmp_path / "candle.png"
+    code, stdout, err = cli("sss", "render", "--scene", "candle", "--method", "maps", "--maps", "6", "--samples", "2",
+                            "--vpls", "16", *SMALL, "--out", str(out), "--json")
+    assert code == 0, err
+    summary = json.loads(stdout)
+    assert summary["spp"] == 8 and set(summary["ms_per_frame"]) == {"light_gbuffers", "maps", "vpls", "composition",
+                                                                    "total"}
+
+
+@pytest.mark.slow
+def test_cli_compare_writes_images_and_a_json_list(tmp_path, cli):
+    out = tmp_path / "cmp"
+    args = ("sss", "compare", "--scene", "marble", "--time", "1", "--width", "24", "--height", "18",
+            "--reference-spp", "32", "--maps", "6", "--quiet", "--out", str(out), "--json")
+    code, stdout, err = cli(*args)
+    assert code == 0, err
+    rows = json.loads(stdout)
+    assert [row["method"] for row in rows] == ["maps", "reference"]
+    for row in rows:
+        assert {"method", "rmse", "frames", "ms_per_frame"} <= set(row)
+        assert row["frames"] >= 1 and row["rmse"] > 0 and row["ms_per_frame"] > 0
+    assert json.loads((out / "summary.json").read_text()) == rows
+    for name in ("maps.png", "reference.exr", "converged.exr", "error_maps.png", "error_reference.png"):
+        assert (out / name).exists()
+    code, _, err = cli(*args)  # the outputs exist now
+    assert code == 2 and "exists" in err
+    code, _, err = cli(*args[:-4], "--converged", str(out / "converged.exr"), "--width", "30", "--out",
+                       str(tmp_path / "other"))
+    assert code == 2 and "not the requested" in err
+
+
+@pytest.mark.slow
+def test_cli_animate_writes_frames_of_a_deforming_blob(tmp_path, cli):
+    out = tmp_path / "blob"
+    code, stdout, err = cli("sss", "animate", "--duration", "0.25", "--fps", "8", "--width", "24", "--height", "18",
+                            "--maps", "4", "--vpls", "8", "--quiet", "--out", str(out), "--json")
+    assert code == 0, err
+    assert json.loads(stdout)["frames"] == 2
+    frames = sorted(out.glob("frame_*.png"))
+    assert len(frames) == 2
+    import imageio.v3 as iio
+
+    assert not np.array_equal(iio.imread(frames[0]), iio.imread(frames[1]))  # the blob moved
+
+
+@pytest.mark.parametrize("args,message", [
+    (("--method", "maps", "--light", "area"), "area"),
+    (("--method", "maps", "--maps", "0"), "outside the allowed range"),
+])
+def test_cli_maps_bad_input_exits_2(tmp_path, cli, args, message):
+    code, _, err = cli("sss", "render", *args, *SMALL, "--out", str(tmp_path / "x.png"))
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1

@@ -163,8 +163,8 @@ def animated_blob(time_s: float = 0.0, *, resolution: int = 48) -> TriangleMesh:
     """The iso-surface of a sum of four moving Gaussians at time ``time_s`` (paper III, §4, Fig. 10).
 
     φᵢ,ₜ(p) = exp(−|p − pᵢ(t)|²/r²) with periodic centres pᵢ(t). Unlike the other solids it is
-    not renormalised: it keeps one frame for all t (about one unit wide, never below z = 0.15),
-    so its motion is the lobes' and not a rescaling.
+    not renormalised: it keeps one frame for all t (0.6–0.8 units wide, between z = 0.1 and 0.9),
+    so its motion is the lobes' and not a rescaling (hence not in :data:`SOLIDS`).
     """
     phase = 2.0 * np.pi * float(time_s) / _BLOB_LOBES[:, 6] + _BLOB_LOBES[:, 7]
     centres = _BLOB_LOBES[:, :3] + _BLOB_LOBES[:, 3:6] * np.sin(phase)[:, None]
@@ -173,4 +173,4 @@ def animated_blob(time_s: float = 0.0, *, resolution: int = 48) -> TriangleMesh:
 
 
 SOLIDS: dict[str, Callable[[], TriangleMesh]] = {"sphere": sphere, "torus": torus, "bunny": bunny,
-                                                  "candle": candle_holder, "slab": slab, "blob": animated_blob}
+                                                  "candle": candle_holder, "slab": slab}

@@ -39,7 +39,7 @@ from scatterlab.geometry.solids import CANDLE_WALL, SOLIDS, animated_blob, candl
 from scatterlab.materials.measured import material
 from scatterlab.render.scenes.building import dielectric, homogeneous_medium, orbit
 
-SHAPES = (*SOLIDS, "mesh")
+SHAPES = (*SOLIDS, "blob", "mesh")
 LIGHTS = ("directional", "point", "area", "environment")
 METHODS = ("reference", "maps", "volume")
 #: Fields that only move the camera: changing them keeps the scattered-radiosity maps.
@@ -65,6 +65,7 @@ class TranslucentScene:
     size_m: float = 0.05
     material: str = "marble"
     material_scale: float = 1.0
+    albedo_scale: float = 1.0
     model: Literal["directional", "better", "standard", "pbd"] = "directional"
     light: Literal["directional", "point", "area", "environment"] = "directional"
     light_inside: bool = False
@@ -84,7 +85,7 @@ class TranslucentScene:
 
     def __post_init__(self) -> None:
         check_fields(self, "scene", {
-            "size_m": (1e-4, 100.0, "m"), "material_scale": (1e-6, 1e6), "light_elevation_deg": (-90.0, 90.0),
+            "size_m": (1e-4, 100.0, "m"), "material_scale": (1e-6, 1e6), "albedo_scale": (0.0, 1.0), "light_elevation_deg": (-90.0, 90.0),
             "light_azimuth_deg": (-360.0, 360.0), "irradiance_w_per_m2": (0.0, 1e6), "environment_radiance": (0.0, 1e6),
             "floor_albedo": (0.0, 1.0), "camera_elevation_deg": (-89.0, 89.0), "camera_azimuth_deg": (-360.0, 360.0),
             "camera_distance": (0.6, 1000.0), "fov_deg": (1.0, 150.0), "time_s": (0.0, 1e6, "s"),
@@ -108,8 +109,14 @@ class TranslucentScene:
         material(self.material)  # unknown names fail here, with the list of known ones
 
     def medium(self) -> Medium:
-        """The object's three-channel medium (coefficients × ``material_scale``)."""
-        return material(self.material).medium(self.material_scale)
+        """The object's three-channel medium: coefficients × ``material_scale``, and the scattering
+        coefficient × ``albedo_scale`` at equal extinction (0: a black, purely absorbing object)."""
+        medium = material(self.material).medium(self.material_scale)
+        if self.albedo_scale == 1.0:
+            return medium
+        extinction = np.asarray(medium.sigma_s) + np.asarray(medium.sigma_a)
+        sigma_s = np.asarray(medium.sigma_s) * self.albedo_scale
+        return Medium(sigma_s, extinction - sigma_s, np.asarray(medium.g), medium.eta)
 
 
 #: Built-in scenes: name → changes to the defaults.
