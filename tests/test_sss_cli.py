@@ -208,8 +208,8 @@ def test_cli_maps_render_reports_the_step_breakdown(tmp_path, cli):
                             "--vpls", "16", *SMALL, "--out", str(out), "--json")
     assert code == 0, err
     summary = json.loads(stdout)
-    assert summary["spp"] == 8 and set(summary["ms_per_frame"]) == {"light_gbuffers", "maps", "vpls", "composition",
-                                                                    "total"}
+    assert summary["spp"] == 8 and set(summary["ms_per_frame"]) == {"geometry", "light_gbuffers", "maps", "vpls",
+                                                                    "composition", "total"}
 
 
 @pytest.mark.slow

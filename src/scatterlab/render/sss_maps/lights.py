@@ -5,6 +5,11 @@ exit point xₒ and a radial sample (r, α) of the planar density p(r, α), whic
 incidence xᵢ does it select, and with which factor ``scale`` the sample's contribution is
 π S_d F_t(ωᵢ) · scale / p(r, α).
 
+Points of incidence are not snapped to texel centres: the look-up ray (through the exact plane
+point, or along the exact direction) is intersected with the texel's tangent plane, so the
+diffusion profile is sampled at the drawn distance even where a texel is as large as the
+diffusion length (the paper's "pearling", its §5).
+
 * Directional light of irradiance E: (r, α) offsets xₒ's projection in the light's view plane
   (Eq. 8–9). A texel of area dA_plane covers surface of area dA_plane/cos θᵢ receiving
   E cos θᵢ, so E dA_plane is the power entering it and ``scale`` = E: Eq. 9's cos θ_ℓ is the
@@ -44,10 +49,15 @@ class DirectionalLightBuffer:
     def incidence(self, xo: Any, no: Any, r: Any, alpha: Any) -> tuple:
         """(xᵢ, nᵢ, ωᵢ towards the light, scale, valid) for the sample (r, α) around xₒ."""
         a, b = self.view.plane(xo)
-        index, inside = self.view.nearest(a + r * dr.cos(alpha), b + r * dr.sin(alpha))
+        a, b = a + r * dr.cos(alpha), b + r * dr.sin(alpha)
+        index, inside = self.view.nearest(a, b)
         valid = inside & dr.gather(mi.Bool, self.buffer.valid, index, inside)
-        xi = dr.gather(mi.Point3f, self.buffer.positions, index, valid)
+        centre = dr.gather(mi.Point3f, self.buffer.positions, index, valid)
         ni = dr.gather(mi.Normal3f, self.buffer.normals, index, valid)
+        # the ray through (a, b) meets the texel's tangent plane here
+        shift = self.view.offset_from_texel(a, b)
+        along = dr.dot(shift, ni) / dr.maximum(dr.dot(self.towards, ni), 1e-3)
+        xi = centre + shift - self.towards * along
         return xi, ni, self.towards, self._scale(index, valid), valid
 
     def _scale(self, index: Any, valid: Any) -> Any:
@@ -78,8 +88,12 @@ class PointLightBuffer:
                                 / dr.maximum(radius2 * dr.squared_norm(xj - antipode) * cos_sphere, 1e-30))
         index = self.view.nearest(towards_sphere)
         valid = dr.gather(mi.Bool, self.buffer.valid, index) & (cos_sphere > 1e-6)
-        xi = dr.gather(mi.Point3f, self.buffer.positions, index, valid)
+        centre = dr.gather(mi.Point3f, self.buffer.positions, index, valid)
         ni = dr.gather(mi.Normal3f, self.buffer.normals, index, valid)
+        # the ray from the light along the drawn direction meets the texel's tangent plane here
+        direction = towards_sphere * dr.rsqrt(radius2)
+        distance = dr.dot(centre - self.position, ni) / dr.minimum(dr.dot(direction, ni), -1e-3)
+        xi = self.position + direction * distance
         wi = dr.normalize(self.position - xi)
         return xi, ni, wi, self.intensity * solid_angle_per_area, valid
 

@@ -1,6 +1,7 @@
 """Frames of the scattered-radiosity-maps technique (paper III, Fig. 3), accumulated while only the camera moves.
 
-One frame: (1) light G-buffers — the main light's once per shape, the environment's directional
+One frame: (0) for a moving or deforming object, its new surface (the blob's marching cubes) and
+its capture by the map views and the VPL rays; (1) light G-buffers — the main light's once per shape, the environment's directional
 lights and the bounce lights (light reflected by the floor) drawn afresh; (2) N samples per band at every texel of the K maps; (3) B at the VPLs;
 (4) the ``sss_maps`` composition with one sample per pixel. :meth:`MapsRenderer.update` keeps the
 maps when only the camera moved (paper III §3.2: converged translucency with a free camera) and
@@ -39,7 +40,7 @@ from scatterlab.render.sss_maps.radiosity import RadiosityMaps
 from scatterlab.render.sss_maps.vpl import VirtualPointLights, VPLGather
 
 #: The per-frame steps timed by :attr:`MapsRenderer.seconds`, in order.
-STEPS = ("light_gbuffers", "maps", "vpls", "composition")
+STEPS = ("geometry", "light_gbuffers", "maps", "vpls", "composition")
 #: The bounding sphere is this much larger than the bounding box's, so silhouettes stay inside every view.
 BOUNDS_MARGIN = 1.02
 
@@ -73,9 +74,11 @@ class MapsRenderer(ProgressiveRenderer):
             self._camera_moved()
             return "maps"
         if changed <= set(CAMERA_FIELDS) | set(MOTION_FIELDS) and description.shape != "mesh":
+            tick = time.perf_counter()
             self.description = description
             self.sensor = mi.load_dict(sensor_dict(description, self.width, self.height))
             self._move_object()
+            self._step("geometry", tick)
             return "scene"
         self._build(description)
         return "none"

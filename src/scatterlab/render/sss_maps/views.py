@@ -83,6 +83,13 @@ class OrthographicView:
         offset = x - centre
         return dr.dot(offset, e1), dr.dot(offset, e2)
 
+    def offset_from_texel(self, a: Any, b: Any) -> Any:
+        """The world-space offset of plane point (a, b) from the centre of its texel."""
+        _, e1, e2, radius, texel = self._kernel_values
+        da = a - ((dr.floor((a + radius) / texel) + 0.5) * texel - radius)
+        db = b - ((dr.floor((b + radius) / texel) + 0.5) * texel - radius)
+        return e1 * da + e2 * db
+
     def nearest(self, a: Any, b: Any) -> tuple[Any, Any]:
         """(texel index, inside the view) of plane coordinates, nearest texel."""
         radius, texel = self._kernel_values[3:]
