@@ -192,9 +192,11 @@ def test_vpls_move_continuously_with_a_deforming_blob():
     renderer.render_pass()
     second = renderer.vpls.positions_np
     assert len(first) == len(second) == 64
-    # the lobes move at most 2π·0.14/2.3 object sizes per second: under 2 mm in 1/30 s at 5 cm
-    speed = 2 * np.pi * 0.14 / 2.3 * description.size_m
-    assert np.max(np.linalg.norm(second - first, axis=1)) < 2 * speed / 30
+    # no VPL moves much faster than the fastest lobe (a neck between merging lobes may, a little)
+    from scatterlab.geometry.solids import _BLOB_LOBES
+
+    speed = np.max(np.linalg.norm(_BLOB_LOBES[:, 3:6], axis=1) * 2 * np.pi / _BLOB_LOBES[:, 6]) * description.size_m
+    assert np.max(np.linalg.norm(second - first, axis=1)) < 3 * speed / 30
     # a fresh placement at the same time is identical: the directions are fixed
     again = _maps(replace(description, time_s=1 / 30), MapsOptions(vpls=64, bounce_lights=0), frames=1)
     np.testing.assert_allclose(again.vpls.positions_np, second, atol=1e-7)

@@ -130,3 +130,37 @@ async def test_token_is_required_beyond_loopback(aiohttp_client):
     assert (await client.get("/api/state")).status == 401
     assert (await client.get("/api/state?token=wrong")).status == 401
     assert (await client.get("/api/state?token=s3cret")).status == 200
+
+
+async def test_translucent_mode_picks_materials_moves_the_light_and_keeps_maps_on_orbit(aiohttp_client):
+    from scatterlab.render.scenes.translucent import preset
+    from scatterlab.viewer.translucent import TranslucentViewState
+
+    viewer = Viewer(preset("marble"), width=W, height=H)
+    client = await aiohttp_client(viewer.app())
+    info = await (await client.get("/api/state")).json()
+    assert info["mode"] == "translucent" and "ketchup" in info["choices"]["material"]
+    assert info["distance_field"] == "distance" and info["state"] == TranslucentViewState().to_dict()
+    ws = await client.ws_connect("/ws")
+    frames = await _frames(ws, 3)
+    assert frames[-1]["map_frames"] > frames[0]["map_frames"]
+    # orbiting keeps the maps: the map frame count goes on from where it was
+    await ws.send_str(json.dumps({"type": "state", "changes": {"azimuth_deg": 40.0}, "moving": True}))
+    async with asyncio.timeout(60):
+        while (frame := (await _frames(ws, 1))[0])["version"] != 1:
+            pass
+    assert frame["kept"] == "maps" and frame["map_frames"] > frames[-1]["map_frames"]
+    # a new material or light restarts them
+    await ws.send_str(json.dumps({"type": "state", "changes": {"material": "ketchup", "light_azimuth_deg": -20.0}}))
+    async with asyncio.timeout(60):
+        while (frame := (await _frames(ws, 1))[0])["version"] != 2:
+            pass
+    assert frame["kept"] == "none" and frame["map_frames"] <= 3
+    await ws.send_str(json.dumps({"type": "state", "changes": {"material": "cheese"}}))
+    async with asyncio.timeout(60):
+        while (data := json.loads((await ws.receive()).data)).get("type") != "error":
+            pass
+    assert "material must be one of" in data["message"]
+    saved = await (await client.get("/api/save/scene.json")).json()
+    assert saved["material"] == "ketchup" and saved["camera_azimuth_deg"] == 40.0
+    await ws.close()

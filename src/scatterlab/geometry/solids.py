@@ -151,19 +151,19 @@ def slab(thickness: float = 0.25) -> TriangleMesh:
 #: phase); centre(t) = centre + amplitude · sin(2π t / period + phase). Unequal periods make the
 #: shape's own period long, so nothing about it can be precomputed.
 _BLOB_LOBES = np.array([
-    [-0.12, 0.00, 0.45, 0.14, 0.06, 0.08, 2.3, 0.0],
-    [0.12, 0.05, 0.50, 0.10, 0.12, 0.06, 3.1, 1.3],
-    [0.00, -0.10, 0.40, 0.08, 0.10, 0.10, 3.7, 2.1],
-    [0.03, 0.08, 0.58, 0.12, 0.06, 0.09, 4.3, 4.0],
+    [-0.20, 0.00, 0.42, 0.10, 0.08, 0.08, 2.3, 0.0],
+    [0.20, 0.05, 0.50, 0.08, 0.12, 0.07, 3.1, 1.3],
+    [0.00, -0.20, 0.38, 0.12, 0.08, 0.10, 3.7, 2.1],
+    [0.02, 0.18, 0.58, 0.10, 0.08, 0.09, 4.3, 4.0],
 ])
-BLOB_LOBE_RADIUS = 0.2
+BLOB_LOBE_RADIUS = 0.17
 
 
 def animated_blob(time_s: float = 0.0, *, resolution: int = 48) -> TriangleMesh:
     """The iso-surface of a sum of four moving Gaussians at time ``time_s`` (paper III, §4, Fig. 10).
 
     φᵢ,ₜ(p) = exp(−|p − pᵢ(t)|²/r²) with periodic centres pᵢ(t). Unlike the other solids it is
-    not renormalised: it keeps one frame for all t (0.6–0.8 units wide, between z = 0.1 and 0.9),
+    not renormalised: it keeps one frame for all t (under 0.9 units wide, between z = 0.1 and 0.85),
     so its motion is the lobes' and not a rescaling (hence not in :data:`SOLIDS`).
     """
     phase = 2.0 * np.pi * float(time_s) / _BLOB_LOBES[:, 6] + _BLOB_LOBES[:, 7]

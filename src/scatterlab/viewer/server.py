@@ -31,8 +31,10 @@ from aiohttp import WSMsgType, web
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.scenes.description import to_dict
 from scatterlab.render.scenes.juice_glass import JuiceGlassScene
+from scatterlab.render.scenes.translucent import TranslucentScene
 from scatterlab.viewer import worker
-from scatterlab.viewer.state import RANGES, ViewState
+from scatterlab.viewer.state import ViewState
+from scatterlab.viewer.translucent import TranslucentViewState
 
 MAX_UPLOAD_BYTES = 32 * 1024 * 1024
 IMAGE_MAGIC = {b"\x89PNG": ".png", b"\xff\xd8\xff": ".jpg", b"II*\x00": ".tif", b"MM\x00*": ".tif", b"v/1\x01": ".exr"}
@@ -41,14 +43,21 @@ LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
 class Viewer:
-    """One render worker shared by every page connected to this server."""
+    """One render worker shared by every page connected to this server.
 
-    def __init__(self, scene: JuiceGlassScene, *, width: int, height: int, token: str | None = None,
-                 variant: str | None = None, integrator: str | None = None) -> None:
+    A :class:`JuiceGlassScene` is path traced (juice mode); a :class:`TranslucentScene` is rendered
+    with scattered-radiosity maps (translucent mode: material picker, movable light).
+    """
+
+    def __init__(self, scene: JuiceGlassScene | TranslucentScene, *, width: int, height: int,
+                 token: str | None = None, variant: str | None = None, integrator: str | None = None) -> None:
         self.scene, self.width, self.height, self.token = scene, width, height, token
-        self.state = ViewState.from_scene(scene)
+        translucent = isinstance(scene, TranslucentScene)
+        self.mode = "translucent" if translucent else "juice"
+        self.state_type = TranslucentViewState if translucent else ViewState
+        self.state = self.state_type.from_scene(scene)
         self.process, self.commands, self.frames = worker.start(to_dict(scene), width, height, variant=variant,
-                                                                 integrator=integrator)
+                                                                 integrator=integrator, translucent=translucent)
         self.sockets: set[web.WebSocketResponse] = set()
         self.photo: np.ndarray | None = None
         self.last_frame: tuple[dict, bytes] | None = None
@@ -162,7 +171,7 @@ class Viewer:
         return web.FileResponse(STATIC / "app.js")
 
     async def get_state(self, request: web.Request) -> web.Response:
-        return web.json_response({"state": self.state.to_dict(), "ranges": {k: list(v[:2]) for k, v in RANGES.items()},
+        return web.json_response({"state": self.state.to_dict(), "mode": self.mode, **self.state_type.describe(),
                                   "width": self.width, "height": self.height, "worker_pid": self.process.pid,
                                   "photo": self.photo is not None, "error": self.error,
                                   "frame": self.last_frame[0] if self.last_frame else None})
@@ -259,7 +268,7 @@ class Viewer:
                             headers=headers)
 
 
-def serve(scene: JuiceGlassScene, *, host: str = "127.0.0.1", port: int = 8000, width: int = 400, height: int = 300,
+def serve(scene: JuiceGlassScene | TranslucentScene, *, host: str = "127.0.0.1", port: int = 8000, width: int = 400, height: int = 300,
           variant: str | None = None, integrator: str | None = None) -> None:
     """Run the viewer until Ctrl-C; beyond loopback a random token protects it."""
     token = None if host in LOOPBACK else secrets.token_urlsafe(16)

@@ -25,13 +25,19 @@ def passes_for(width: int, height: int) -> int:
 
 
 def start(scene: dict, width: int, height: int, *, variant: str | None = None, preview_factor: int = 4,
-          spp_per_pass: int | None = None, integrator: str | None = None) -> tuple[Any, Any, Any]:
-    """Spawn the worker; returns (process, commands queue, frames queue)."""
+          spp_per_pass: int | None = None, integrator: str | None = None,
+          translucent: bool = False) -> tuple[Any, Any, Any]:
+    """Spawn the worker (the juice glass's, or with ``translucent`` the radiosity maps');
+    returns (process, commands queue, frames queue)."""
     context = mp.get_context("spawn")
     commands, frames = context.Queue(), context.Queue(maxsize=3)
-    process = context.Process(target=run, args=(commands, frames, scene, width, height, variant, preview_factor,
-                                                 spp_per_pass, integrator),
-                              daemon=True, name="scatterlab-render-worker")
+    if translucent:
+        from scatterlab.viewer import translucent as mode
+
+        target, args = mode.run, (commands, frames, scene, width, height, variant)
+    else:
+        target, args = run, (commands, frames, scene, width, height, variant, preview_factor, spp_per_pass, integrator)
+    process = context.Process(target=target, args=args, daemon=True, name="scatterlab-render-worker")
     process.start()
     return process, commands, frames
 
@@ -47,7 +53,7 @@ def jpeg(image) -> bytes:
     return buffer.getvalue()
 
 
-def _put(frames, item) -> None:
+def put_frame(frames, item) -> None:
     try:
         frames.put_nowait(item)
     except queue.Full:  # the page is behind: this frame is superseded by the next one
@@ -116,7 +122,7 @@ def run(commands, frames, scene: dict, width: int, height: int, variant: str | N
         except queue.Empty:
             pass
         except Exception as exc:  # noqa: BLE001 - keep serving; the page shows the message
-            _put(frames, ("error", str(exc)))
+            put_frame(frames, ("error", str(exc)))
             continue
         moving = time.perf_counter() - last_move < PREVIEW_HOLD_S
         key = "preview" if moving else "full"
@@ -130,4 +136,4 @@ def run(commands, frames, scene: dict, width: int, height: int, variant: str | N
         stats = {"version": version, "spp": renderer.spp, "preview": moving, "width": w, "height": h,
                  "samples_per_second": w * h * renderer.spp_per_pass / max(seconds, 1e-9),
                  "elapsed_s": time.perf_counter() - started}
-        _put(frames, ("frame", stats, jpeg(image)))
+        put_frame(frames, ("frame", stats, jpeg(image)))

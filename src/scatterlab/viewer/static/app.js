@@ -2,12 +2,15 @@
 const token = new URLSearchParams(location.search).get("token");
 const withToken = (path) => token ? path + (path.includes("?") ? "&" : "?") + "token=" + encodeURIComponent(token) : path;
 const $ = (id) => document.getElementById(id);
-const SLIDERS = [
-  ["concentration", "particles [g/l]", 0.01], ["storage_days", "storage [days]", 0.5],
-  ["soluble_solids", "soluble solids [g/dl]", 0.25], ["glass_absorption_scale", "glass absorption ×", 0.5],
-];
-const SLIDER_MAX = { concentration: 5, soluble_solids: 30, glass_absorption_scale: 50 };
-let state = {}, ranges = {}, ws, patch = null, lastUrl = null;
+const SLIDERS = {
+  juice: [["concentration", "particles [g/l]", 0.01], ["storage_days", "storage [days]", 0.5],
+          ["soluble_solids", "soluble solids [g/dl]", 0.25], ["glass_absorption_scale", "glass absorption ×", 0.5]],
+  translucent: [["size_m", "object size [m]", 0.001], ["light_azimuth_deg", "light azimuth [°]", 1],
+                ["light_elevation_deg", "light elevation [°]", 1]],
+};
+const TITLES = { juice: "cloudy apple juice", translucent: "translucent object (scattered-radiosity maps)" };
+const SLIDER_MAX = { concentration: 5, soluble_solids: 30, glass_absorption_scale: 50, size_m: 0.5 };
+let state = {}, ranges = {}, choices = {}, mode = "juice", distanceField = "distance_m", ws, patch = null, lastUrl = null;
 
 function showError(message) { $("error").textContent = message || ""; }
 
@@ -17,7 +20,14 @@ function send(changes, moving = false) {
 
 function buildControls() {
   const box = $("controls");
-  for (const [name, label, step] of SLIDERS) {
+  for (const [name, options] of Object.entries(choices)) {  // pickers (the material)
+    const select = Object.assign(document.createElement("select"), { id: "choice-" + name });
+    for (const option of options) select.append(Object.assign(document.createElement("option"), { value: option, textContent: option }));
+    select.value = state[name];
+    select.addEventListener("change", () => send({ [name]: select.value }));
+    box.append(Object.assign(document.createElement("label"), { textContent: name }), select, document.createElement("span"));
+  }
+  for (const [name, label, step] of SLIDERS[mode]) {
     const [lo, hi] = ranges[name];
     const value = document.createElement("span");
     const input = Object.assign(document.createElement("input"), {
@@ -38,7 +48,10 @@ function connect() {
       $("render").src = url;
       if (lastUrl) URL.revokeObjectURL(lastUrl);
       lastUrl = url;
-      if (pending) $("stats").textContent =
+      if (pending && pending.map_frames !== undefined) $("stats").textContent =
+        `${pending.spp} frames · maps of ${pending.map_frames} frames (kept: ${pending.kept}) · ` +
+        `${pending.ms_per_frame.toFixed(0)} ms/frame · ${pending.elapsed_s.toFixed(1)} s · change #${pending.version}`;
+      else if (pending) $("stats").textContent =
         `${pending.spp} spp${pending.preview ? " (preview)" : ""} · ${(pending.samples_per_second / 1e6).toFixed(2)} M samples/s · ` +
         `${pending.elapsed_s.toFixed(1)} s · change #${pending.version}`;
       return;
@@ -63,13 +76,15 @@ $("render").addEventListener("mousemove", (e) => {
   if (!drag) return;
   if ($("patchmode").checked) { drawPatch(drag.x, drag.y, e.offsetX, e.offsetY); return; }
   const az = drag.az - (e.offsetX - drag.x) * 0.4;
-  const el = Math.max(-30, Math.min(89, drag.el + (e.offsetY - drag.y) * 0.3));
+  const [elLo, elHi] = ranges.elevation_deg;
+  const el = Math.max(elLo, Math.min(elHi, drag.el + (e.offsetY - drag.y) * 0.3));
   send({ azimuth_deg: Math.max(-360, Math.min(360, az)), elevation_deg: el }, true);
 });
 $("render").addEventListener("wheel", (e) => {
   e.preventDefault();
-  const distance = Math.max(0.1, Math.min(3, state.distance_m * (e.deltaY > 0 ? 1.05 : 1 / 1.05)));
-  send({ distance_m: distance }, true);
+  const [lo, hi] = ranges[distanceField];
+  const distance = Math.max(lo, Math.min(hi, state[distanceField] * (e.deltaY > 0 ? 1.05 : 1 / 1.05)));
+  send({ [distanceField]: distance }, true);
   clearTimeout(idle);
   idle = setTimeout(() => send({}, false), 300);
 }, { passive: false });
@@ -129,7 +144,8 @@ for (const [id, name] of [["save-exr", "image.exr"], ["save-png", "image.png"], 
 (async () => {
   try {
     const info = await (await api("/api/state")).json();
-    state = info.state; ranges = info.ranges;
+    state = info.state; ranges = info.ranges; choices = info.choices; mode = info.mode; distanceField = info.distance_field;
+    $("title").textContent = "ScatterLab — " + TITLES[mode];
     buildControls();
     connect();
   } catch (err) { showError(err.message); }

@@ -1,0 +1,95 @@
+"""The viewer's translucent-object mode: scattered-radiosity maps with a material picker and a movable light.
+
+The worker renders with :class:`~scatterlab.render.sss_maps.renderer.MapsRenderer`. Orbiting the
+camera keeps the maps (view independence, paper III §3.2): the image stays converged and goes on
+refining; moving the light or picking a material restarts them at interactive rates.
+"""
+
+from __future__ import annotations
+
+import queue
+import time
+from dataclasses import dataclass, replace
+from typing import ClassVar
+
+from scatterlab.materials.measured import names as material_names
+from scatterlab.render.scenes.translucent import TranslucentScene
+from scatterlab.viewer.state import EditableState
+
+RANGES = {
+    "size_m": (0.002, 2.0, "m"), "light_azimuth_deg": (-360.0, 360.0, "°"), "light_elevation_deg": (-10.0, 89.0, "°"),
+    "azimuth_deg": (-360.0, 360.0, "°"), "elevation_deg": (-30.0, 89.0, "°"), "distance": (0.8, 20.0),
+}
+
+
+@dataclass(frozen=True)
+class TranslucentViewState(EditableState):
+    """Material, object size, light direction and orbiting camera (distance in object sizes)."""
+
+    material: str = "marble"
+    size_m: float = 0.05
+    light_azimuth_deg: float = 60.0
+    light_elevation_deg: float = 45.0
+    azimuth_deg: float = 0.0
+    elevation_deg: float = 20.0
+    distance: float = 3.2
+
+    RANGES: ClassVar[dict[str, tuple]] = RANGES
+    CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {"material": tuple(material_names())}
+    DISTANCE: ClassVar[str] = "distance"
+
+    @classmethod
+    def from_scene(cls, scene: TranslucentScene) -> TranslucentViewState:
+        return cls(scene.material, scene.size_m, scene.light_azimuth_deg, scene.light_elevation_deg,
+                   scene.camera_azimuth_deg, scene.camera_elevation_deg, scene.camera_distance)
+
+    def apply(self, scene: TranslucentScene) -> TranslucentScene:
+        return replace(scene, material=self.material, size_m=self.size_m, light_azimuth_deg=self.light_azimuth_deg,
+                       light_elevation_deg=self.light_elevation_deg, camera_azimuth_deg=self.azimuth_deg,
+                       camera_elevation_deg=self.elevation_deg, camera_distance=self.distance)
+
+
+def run(commands, frames, scene: dict, width: int, height: int, variant: str | None) -> None:
+    """The worker loop (its own process): apply state changes, render a frame, send it."""
+    from scatterlab.render.backend import mitsuba
+    from scatterlab.render.scenes.description import from_dict
+    from scatterlab.viewer.worker import jpeg, put_frame
+
+    try:
+        mitsuba(variant)
+        from scatterlab.render.sss_maps.renderer import MapsRenderer
+
+        base = from_dict(TranslucentScene, scene)
+        state = TranslucentViewState.from_scene(base)
+        renderer = MapsRenderer(base, width=width, height=height)
+    except Exception as exc:  # noqa: BLE001 - report to the server, which reports to the page
+        frames.put(("error", f"the render worker could not start: {exc}"))
+        return
+    version, started, kept = 0, time.perf_counter(), "none"
+    while True:
+        try:
+            while True:
+                command = commands.get_nowait()
+                if command[0] == "stop":
+                    return
+                if command[0] == "state":
+                    new = TranslucentViewState(**command[1])
+                    if new != state:
+                        kept = renderer.update(new.apply(base))
+                        state, version, started = new, version + 1, time.perf_counter()
+                elif command[0] == "snapshot":
+                    image = renderer.image if renderer.passes else renderer.render_pass().copy()
+                    frames.put(("snapshot", command[1], image, state.apply(base), renderer.spp))
+        except queue.Empty:
+            pass
+        except Exception as exc:  # noqa: BLE001 - keep serving; the page shows the message
+            put_frame(frames, ("error", str(exc)))
+            continue
+        tick = time.perf_counter()
+        image = renderer.render_pass()
+        seconds = time.perf_counter() - tick
+        h, w = image.shape[:2]
+        stats = {"version": version, "spp": renderer.spp, "preview": False, "width": w, "height": h,
+                 "samples_per_second": w * h / max(seconds, 1e-9), "elapsed_s": time.perf_counter() - started,
+                 "map_frames": renderer.maps.frames, "kept": kept, "ms_per_frame": 1e3 * seconds}
+        put_frame(frames, ("frame", stats, jpeg(image)))
