@@ -193,9 +193,9 @@ def test_vpls_move_continuously_with_a_deforming_blob():
     second = renderer.vpls.positions_np
     assert len(first) == len(second) == 64
     # no VPL moves much faster than the fastest lobe (a neck between merging lobes may, a little)
-    from scatterlab.geometry.solids import _BLOB_LOBES
+    from scatterlab.geometry.solids import BLOB_LOBES
 
-    speed = np.max(np.linalg.norm(_BLOB_LOBES[:, 3:6], axis=1) * 2 * np.pi / _BLOB_LOBES[:, 6]) * description.size_m
+    speed = np.max(np.linalg.norm(BLOB_LOBES[:, 3:6], axis=1) * 2 * np.pi / BLOB_LOBES[:, 6]) * description.size_m
     assert np.max(np.linalg.norm(second - first, axis=1)) < 3 * speed / 30
     # a fresh placement at the same time is identical: the directions are fixed
     again = _maps(replace(description, time_s=1 / 30), MapsOptions(vpls=64, bounce_lights=0), frames=1)

@@ -150,7 +150,7 @@ def slab(thickness: float = 0.25) -> TriangleMesh:
 #: The animated blob (paper III, Fig. 10): per lobe (centre x, y, z, amplitude x, y, z, period s,
 #: phase); centre(t) = centre + amplitude · sin(2π t / period + phase). Unequal periods make the
 #: shape's own period long, so nothing about it can be precomputed.
-_BLOB_LOBES = np.array([
+BLOB_LOBES = np.array([
     [-0.20, 0.00, 0.42, 0.10, 0.08, 0.08, 2.3, 0.0],
     [0.20, 0.05, 0.50, 0.08, 0.12, 0.07, 3.1, 1.3],
     [0.00, -0.20, 0.38, 0.12, 0.08, 0.10, 3.7, 2.1],
@@ -166,8 +166,8 @@ def animated_blob(time_s: float = 0.0, *, resolution: int = 48) -> TriangleMesh:
     not renormalised: it keeps one frame for all t (under 0.9 units wide, between z = 0.1 and 0.85),
     so its motion is the lobes' and not a rescaling (hence not in :data:`SOLIDS`).
     """
-    phase = 2.0 * np.pi * float(time_s) / _BLOB_LOBES[:, 6] + _BLOB_LOBES[:, 7]
-    centres = _BLOB_LOBES[:, :3] + _BLOB_LOBES[:, 3:6] * np.sin(phase)[:, None]
+    phase = 2.0 * np.pi * float(time_s) / BLOB_LOBES[:, 6] + BLOB_LOBES[:, 7]
+    centres = BLOB_LOBES[:, :3] + BLOB_LOBES[:, 3:6] * np.sin(phase)[:, None]
     radii = np.full((len(centres), 3), BLOB_LOBE_RADIUS)
     return gaussian_blob(np.hstack([centres, radii]), resolution=resolution)
 
