@@ -53,7 +53,7 @@ def run(commands, frames, scene: dict, width: int, height: int, variant: str | N
     """The worker loop (its own process): apply state changes, render a frame, send it."""
     from scatterlab.render.backend import mitsuba
     from scatterlab.render.scenes.description import from_dict
-    from scatterlab.viewer.worker import jpeg, put_frame
+    from scatterlab.viewer.worker import jpeg, put_frame, send_snapshot
 
     try:
         mitsuba(variant)
@@ -78,8 +78,7 @@ def run(commands, frames, scene: dict, width: int, height: int, variant: str | N
                         kept = renderer.update(new.apply(base))
                         state, version, started = new, version + 1, time.perf_counter()
                 elif command[0] == "snapshot":
-                    image = renderer.image if renderer.passes else renderer.render_pass().copy()
-                    frames.put(("snapshot", command[1], image, state.apply(base), renderer.spp))
+                    send_snapshot(frames, command[1], renderer, state.apply(base))
         except queue.Empty:
             pass
         except Exception as exc:  # noqa: BLE001 - keep serving; the page shows the message

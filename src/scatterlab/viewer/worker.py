@@ -53,6 +53,12 @@ def jpeg(image) -> bytes:
     return buffer.getvalue()
 
 
+def send_snapshot(frames, request: int, renderer: Any, description: Any) -> None:
+    """The current accumulation (one pass first if there is none yet) for a snapshot request."""
+    image = renderer.image if renderer.passes else renderer.render_pass().copy()
+    frames.put(("snapshot", request, image, description, renderer.spp))
+
+
 def put_frame(frames, item) -> None:
     try:
         frames.put_nowait(item)
@@ -116,9 +122,7 @@ def run(commands, frames, scene: dict, width: int, height: int, variant: str | N
                     if command[2]:
                         last_move = time.perf_counter()
                 elif kind == "snapshot":
-                    r = renderers["full"]
-                    image = r.image if r.passes else r.render_pass().copy()
-                    frames.put(("snapshot", command[1], image, state.apply(base), r.spp))
+                    send_snapshot(frames, command[1], renderers["full"], state.apply(base))
         except queue.Empty:
             pass
         except Exception as exc:  # noqa: BLE001 - keep serving; the page shows the message
