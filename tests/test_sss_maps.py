@@ -98,6 +98,25 @@ def test_the_maps_miss_the_floors_light_unless_bounce_lights_bring_it():
     assert ratio_bounced == pytest.approx(1.0, abs=0.05)
 
 
+def test_cavity_layers_carry_the_light_a_concave_object_sends_to_itself():
+    """The candle's inner walls light each other (an integrating cavity of white grapefruit juice).
+
+    The reference continues paths inside the cavity; the maps' outermost captures never see it
+    (≈ 58 % of the light), and one cavity layer per bounce direction brings most of it back: the
+    radiosity then builds up over frames like progressive radiosity, from below, so it must
+    approach the reference without passing it.
+    """
+    description = preset("candle", floor=False, environment_radiance=0.0)
+    reference = _reference_passes(description, passes=16).mean(axis=0)
+    mask = reference.mean(axis=2) > 0.05
+    ratios = []
+    for layers in (0, 1):
+        options = MapsOptions(vpls=0, environment_lights=0, bounce_lights=4, cavity_layers=layers)
+        ratios.append(_maps(description, options, frames=32).image[mask].sum() / reference[mask].sum())
+    assert ratios[0] < 0.65
+    assert 0.8 < ratios[1] < 1.02
+
+
 def _seen(description, **changes):
     """Pixels whose centre sees any surface of the scene ``description`` with ``changes``."""
     mi = _mi()

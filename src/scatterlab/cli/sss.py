@@ -115,6 +115,9 @@ def _maps_arguments(parser: argparse.ArgumentParser) -> None:
     maps.add_argument("--bounce-lights", type=integer(0, 256), default=4, metavar="B",
                       help="directions per frame gathering light the floor reflects into the object (default 4; "
                            "0: direct light only, as the paper)")
+    maps.add_argument("--cavity-layers", type=integer(0, 8), default=1, metavar="L",
+                      help="layers behind the outer surface that also receive the light the object sends to itself "
+                           "(a cavity's far wall; default 1; 0: none)")
     maps.add_argument("--filter", type=integer(0, 8), default=0, metavar="T",
                       help="depth-aware box filter of T texels on the maps (default 0: none)")
     maps.add_argument("--vpl-shadows", action="store_true", help="trace a shadow ray to every VPL")
@@ -147,6 +150,7 @@ def _maps_options(args: argparse.Namespace):
     return MapsOptions(maps=args.maps, samples=args.samples, map_resolution=args.map_resolution,
                        light_resolution=args.light_resolution, vpls=args.vpls,
                        environment_lights=args.environment_lights, bounce_lights=args.bounce_lights,
+                       cavity_layers=args.cavity_layers,
                        filter_radius=args.filter, vpl_shadows=args.vpl_shadows)
 
 

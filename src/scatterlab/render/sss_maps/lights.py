@@ -23,28 +23,23 @@ diffusion length (the paper's "pearling", its §5).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import drjit as dr
 import mitsuba as mi
 import numpy as np
 
+from scatterlab.render.sss.sampling import fresnel_transmittance
 from scatterlab.render.sss_maps.directions import square_to_sphere, stratified_square
-from scatterlab.render.sss_maps.views import CubeView, OrthographicView, capture, opaque
+from scatterlab.render.sss_maps.views import Capture, CubeView, OrthographicView, capture, opaque
 
 
 class DirectionalLightBuffer:
-    """An orthographic G-buffer of the object seen from a directional light (a translucent shadow map).
+    """An orthographic G-buffer of the object seen from a directional light (a translucent shadow map)."""
 
-    The G-buffer is cast into ``scene``, so other objects (the floor) shadow the light.
-    """
-
-    def __init__(self, scene: Any, shape: Any, towards: np.ndarray, irradiance: Any, centre: np.ndarray,
-                 radius: float, resolution: int) -> None:
-        self.view = OrthographicView(towards, centre, radius, resolution)
-        self.towards = opaque(mi.Vector3f, self.view.towards)
-        self.irradiance = irradiance
-        self.buffer = capture(scene, self.view.rays(), shape)
+    def __init__(self, view: OrthographicView, buffer: Capture, irradiance: Any) -> None:
+        self.view, self.buffer, self.irradiance = view, buffer, irradiance
+        self.towards = opaque(mi.Vector3f, view.towards)
 
     def incidence(self, xo: Any, no: Any, r: Any, alpha: Any) -> tuple:
         """(xᵢ, nᵢ, ωᵢ towards the light, scale, valid) for the sample (r, α) around xₒ."""
@@ -62,6 +57,20 @@ class DirectionalLightBuffer:
 
     def _scale(self, index: Any, valid: Any) -> Any:
         return self.irradiance
+
+
+def directional_light(scene: Any, shape: Any, towards: np.ndarray, irradiance: Any, centre: np.ndarray,
+                      radius: float, resolution: int) -> DirectionalLightBuffer:
+    """The G-buffer cast into ``scene``, so that other objects (the floor) shadow the light."""
+    view = OrthographicView(towards, centre, radius, resolution)
+    return DirectionalLightBuffer(view, capture(scene, view.rays(), shape), irradiance)
+
+
+class RadianceLightBuffer(DirectionalLightBuffer):
+    """A directional light whose radiance varies per texel (bounce lights and cavity layers)."""
+
+    def _scale(self, index: Any, valid: Any) -> Any:
+        return dr.gather(mi.Color3f, self.irradiance, index, valid)
 
 
 class PointLightBuffer:
@@ -98,54 +107,92 @@ class PointLightBuffer:
         return xi, ni, wi, self.intensity * solid_angle_per_area, valid
 
 
-class BounceLightBuffer(DirectionalLightBuffer):
-    """Light reflected onto the object by the rest of the scene from one direction (beyond the paper).
-
-    The paper's maps carry direct light only, and miss the light the floor sends back into the
-    object (its Fig. 8: "missing interreflections"). A bounce light is a directional light
-    whose radiance varies per texel: the object is captured along −ω (no occluders), and from
-    each texel's xᵢ a ray along ω finds what xᵢ sees there; where it is an ordinary surface, one
-    light sample gives the radiance it reflects towards xᵢ. Rays that escape are left to the
-    environment lights (whose G-buffers see exactly those texels), so nothing counts twice.
-    The texels are the object's outermost surface along −ω, so the ray from xᵢ never meets the
-    object itself: light the object sends to itself (the candle's cavity) stays missing. With
-    ``count`` directions uniform on the sphere, scale = L(xᵢ, ω) · 4π / count.
-    """
-
-    def __init__(self, scene: Any, object_scene: Any, shape: Any, towards: np.ndarray, count: int, seed: int,
-                 centre: np.ndarray, radius: float, resolution: int) -> None:
-        super().__init__(object_scene, shape, towards, None, centre, radius, resolution)
-        self.radiance = self._reflected(scene, shape, seed) * (4.0 * dr.pi / count)
-        dr.eval(self.radiance)
-
-    def _reflected(self, scene: Any, shape: Any, seed: int) -> Any:
-        valid = self.buffer.valid
-        it = dr.zeros(mi.Interaction3f, dr.width(valid))
-        it.p, it.n = self.buffer.positions, self.buffer.normals
-        hit = scene.ray_intersect(it.spawn_ray(self.towards), valid)
-        other = valid & hit.is_valid() & (hit.shape != mi.ShapePtr(shape))
-        bsdf = hit.bsdf()
-        other &= mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
-        state, sequence = mi.sample_tea_32(dr.arange(mi.UInt32, dr.width(valid)),
-                                           dr.opaque(mi.UInt32, int(seed) & 0xFFFFFFFF))
-        rng = mi.PCG32(size=dr.width(valid), initstate=mi.UInt64(state), initseq=mi.UInt64(sequence))
-        ds, weight = scene.sample_emitter_direction(hit, mi.Point2f(rng.next_float32(), rng.next_float32()), True,
-                                                    other)
-        value = bsdf.eval(mi.BSDFContext(), hit, hit.to_local(ds.d), other) * weight
-        return dr.select(other & (ds.pdf > 0) & dr.all(dr.isfinite(value)), value, 0.0)
-
-    def _scale(self, index: Any, valid: Any) -> Any:
-        return dr.gather(mi.Color3f, self.radiance, index, valid)
-
-
 def bounce_lights(scene: Any, object_scene: Any, shape: Any, count: int, seed: int, centre: np.ndarray,
-                  radius: float, resolution: int) -> list[BounceLightBuffer]:
-    """``count`` bounce lights in stratified directions uniform on the sphere, rotated per frame."""
+                  radius: float, resolution: int, eta: float, object_radiosity: Callable[[Any, Any, Any], Any],
+                  cavity_layers: int = 1) -> list[RadianceLightBuffer]:
+    """Light other surfaces and the object itself send into the object, from ``count`` directions (beyond the paper).
+
+    The paper's maps carry direct light only and miss the light the floor sends back into the
+    object (its Fig. 8: "missing interreflections"). For each direction ω (stratified, uniform on
+    the sphere, rotated per frame) the object is captured along −ω *through* its surface:
+
+    * the outermost layer receives what xᵢ sees along ω: where it is an ordinary surface, one
+      light sample gives the radiance it reflects towards xᵢ; rays that escape are left to the
+      environment lights, whose G-buffers see exactly those texels, so nothing counts twice;
+    * up to ``cavity_layers`` further front-facing layers (the far wall of a cavity) receive the
+      radiance the object's previous layer emits towards it, F_t B/π, with B from the maps of the frames so
+      far (``object_radiosity``) — interreflections build up over frames as in progressive
+      radiosity.
+
+    Each layer is a light sheet of its own (a surface point facing ω lies on exactly one);
+    scale = L(xᵢ, ω) · 4π / count.
+    """
     if count == 0:
         return []
-    directions = square_to_sphere(stratified_square(count, seed))
-    return [BounceLightBuffer(scene, object_scene, shape, d, count, seed + k, centre, radius, resolution)
-            for k, d in enumerate(directions)]
+    lights = []
+    for k, towards in enumerate(square_to_sphere(stratified_square(count, seed))):
+        view = OrthographicView(towards, centre, radius, resolution)
+        outer, *inner = _layers(object_scene, view.rays(), shape, 1e-5 * radius, cavity_layers)
+        reflected = _reflected(scene, shape, outer[0], view.towards, seed + k)
+        lights.append(RadianceLightBuffer(view, outer[0], reflected * (4.0 * dr.pi / count)))
+        for layer, previous_p, previous_n in inner:
+            cos_out = dr.abs(dr.dot(previous_n, mi.Vector3f(*view.towards.tolist())))
+            emitted = object_radiosity(previous_p, previous_n, layer.valid) * (
+                fresnel_transmittance(cos_out, eta) * (4.0 / count))  # F_t B/π · 4π/count
+            lights.append(RadianceLightBuffer(view, layer, dr.select(layer.valid, emitted, 0.0)))
+    return lights
+
+
+def has_cavities(object_scene: Any, shape: Any, directions: np.ndarray, centre: np.ndarray, radius: float,
+                 resolution: int = 64) -> bool:
+    """Whether rays along any of ``directions`` meet the object's surface again behind its outer side."""
+    for towards in directions:
+        view = OrthographicView(towards, centre, radius, resolution)
+        if _layers(object_scene, view.rays(), shape, 1e-5 * radius, 1)[1][0].count:
+            return True
+    return False
+
+
+def _layers(object_scene: Any, rays: Any, shape: Any, step: float, inner: int) -> list[tuple[Capture, Any, Any]]:
+    """(front-facing hits, the hit before them) along each ray: the first, then ``inner`` more behind back faces.
+
+    Always 1 + ``inner`` layers (empty ones where no ray meets that many), so that the kernels
+    that read them keep one shape from frame to frame and are compiled once.
+    """
+    layers = []
+    active = mi.Bool(True)
+    previous_p, previous_n, previous_back = mi.Point3f(0.0), mi.Normal3f(0.0, 0.0, 1.0), mi.Bool(False)
+    for j in range(2 + 2 * inner):
+        hit = object_scene.ray_intersect(rays, active)
+        ok = active & hit.is_valid() & (hit.shape == mi.ShapePtr(shape))
+        front = ok & (dr.dot(hit.sh_frame.n, rays.d) < 0)
+        if j % 2 == 0:  # entering hits (1 in 2 along a ray through a closed surface)
+            valid = front if j == 0 else front & previous_back
+            layer = Capture(hit.p, hit.sh_frame.n, dr.select(valid, hit.t, -dr.inf), valid)
+            dr.eval(layer.positions, layer.normals, layer.depth, layer.valid)
+            layers.append((layer, previous_p, previous_n))
+        previous_p, previous_n, previous_back = hit.p, hit.sh_frame.n, ok & ~front
+        rays = mi.Ray3f(hit.p + rays.d * step, rays.d)  # on along the ray (see estimators.CHORD_STEP)
+        active = ok
+        dr.eval(previous_p, previous_n, previous_back, rays.o, active)
+    return layers
+
+
+def _reflected(scene: Any, shape: Any, buffer: Capture, towards: np.ndarray, seed: int) -> Any:
+    """Radiance an ordinary surface seen from each texel along ω reflects back to it (one light sample)."""
+    valid = buffer.valid
+    it = dr.zeros(mi.Interaction3f, dr.width(valid))
+    it.p, it.n = buffer.positions, buffer.normals
+    hit = scene.ray_intersect(it.spawn_ray(opaque(mi.Vector3f, towards)), valid)
+    other = valid & hit.is_valid() & (hit.shape != mi.ShapePtr(shape))
+    bsdf = hit.bsdf()
+    other &= mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+    state, sequence = mi.sample_tea_32(dr.arange(mi.UInt32, dr.width(valid)),
+                                       dr.opaque(mi.UInt32, int(seed) & 0xFFFFFFFF))
+    rng = mi.PCG32(size=dr.width(valid), initstate=mi.UInt64(state), initseq=mi.UInt64(sequence))
+    ds, weight = scene.sample_emitter_direction(hit, mi.Point2f(rng.next_float32(), rng.next_float32()), True, other)
+    value = bsdf.eval(mi.BSDFContext(), hit, hit.to_local(ds.d), other) * weight
+    return dr.select(other & (ds.pdf > 0) & dr.all(dr.isfinite(value)), value, 0.0)
 
 
 def environment_lights(scene: Any, shape: Any, count: int, seed: int, centre: np.ndarray, radius: float,
@@ -166,5 +213,6 @@ def environment_lights(scene: Any, shape: Any, count: int, seed: int, centre: np
     ds, weight = emitter.sample_direction(it, mi.Point2f(*u.T.astype(np.float32)))
     directions = np.array(ds.d, dtype=float).reshape(3, -1).T
     weights = np.array(weight, dtype=float).reshape(3, -1).T / count
-    return [DirectionalLightBuffer(scene, shape, d, opaque(mi.Color3f, w), centre, radius, resolution)
-            for d, w in zip(directions, weights) if np.all(np.isfinite(w)) and np.max(w) > 0]
+    weights = np.where(np.isfinite(weights), weights, 0.0)  # keep every light: a fixed count, one kernel
+    return [directional_light(scene, shape, d, opaque(mi.Color3f, w), centre, radius, resolution)
+            for d, w in zip(directions, weights)]

@@ -32,8 +32,8 @@ from scatterlab.render.sss.integrator import translucent_shapes
 from scatterlab.render.sss.model import ModelEvaluator
 from scatterlab.render.sss.sampling import RadiusSampler, sampling_sigma
 from scatterlab.render.sss_maps.directions import halton_directions
-from scatterlab.render.sss_maps.lights import (DirectionalLightBuffer, PointLightBuffer, bounce_lights,
-                                                  environment_lights)
+from scatterlab.render.sss_maps.lights import (PointLightBuffer, bounce_lights, directional_light,
+                                                  environment_lights, has_cavities)
 from scatterlab.render.sss_maps.lookup import MapLookup
 from scatterlab.render.sss_maps.options import MapsOptions
 from scatterlab.render.sss_maps.radiosity import RadiosityMaps
@@ -120,7 +120,13 @@ class MapsRenderer(ProgressiveRenderer):
         self.maps = RadiosityMaps(halton_directions(o.maps), self.centre, self.bound, o.map_resolution)
         self.maps.capture(self.object_scene, self.shape)
         self.lookup = MapLookup(self.maps, o.bias_texels, o.comb_texels)
+        self.self_lookup = MapLookup(self.maps, o.bias_texels, o.comb_texels)
         self.main_light = self._main_light()
+        # a convex object has no cavity layers: do not make every texel evaluate empty ones
+        directions = np.array([view.towards for view in self.maps.views[:6]])
+        concave = o.cavity_layers > 0 and has_cavities(self.object_scene, self.shape, directions, self.centre,
+                                                       self.bound)
+        self.cavity_layers = o.cavity_layers if concave else 0
         inside = self.description.light_inside and self.main_light is not None
         self.vpls = VirtualPointLights(self.object_scene, self.centre, self.bound, o.vpls,
                                        backlit_from=self.main_light.view.position if inside else None,
@@ -137,8 +143,8 @@ class MapsRenderer(ProgressiveRenderer):
         kind, where, strength = main
         resolution = self.options.light_resolution
         if kind == "directional":
-            return DirectionalLightBuffer(self.scene, self.shape, where, mi.Color3f(float(strength)), self.centre,
-                                          self.bound, resolution)
+            return directional_light(self.scene, self.shape, where, mi.Color3f(float(strength)), self.centre,
+                                     self.bound, resolution)
         if kind == "point":
             return PointLightBuffer(self.scene, self.shape, where, mi.Color3f(float(strength)), resolution)
         raise ScatterLabError("the maps method lights the object with directional, point and environment "
@@ -164,7 +170,8 @@ class MapsRenderer(ProgressiveRenderer):
         lights += environment_lights(self.scene, self.shape, o.environment_lights, frame_seed, self.centre,
                                      self.bound, o.light_resolution)
         lights += bounce_lights(self.scene, self.object_scene, self.shape, o.bounce_lights, frame_seed + 1,
-                                self.centre, self.bound, o.light_resolution)
+                                self.centre, self.bound, o.light_resolution, self.medium.eta, self._radiosity_so_far,
+                                self.cavity_layers)
         if not lights:
             raise ScatterLabError("the maps method needs a light that reaches the object")
         tick = self._step("light_gbuffers", tick)
@@ -182,6 +189,12 @@ class MapsRenderer(ProgressiveRenderer):
         self.frames_rendered += 1
         self._timed_frames += 1
         return image
+
+    def _radiosity_so_far(self, p: Any, n: Any, active: Any) -> Any:
+        """B at surface points from the maps' mean over the frames so far (light the object sends to itself)."""
+        mean = self.maps.mean()
+        self.self_lookup.bind(mean, mean)
+        return self.self_lookup.radiosity(p, n, active)[0]
 
     def _step(self, name: str, tick: float) -> float:
         dr.sync_thread()

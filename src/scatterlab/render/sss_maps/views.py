@@ -37,7 +37,7 @@ class Capture:
 
     @property
     def count(self) -> int:
-        return int(dr.count(self.valid))
+        return int(dr.count(self.valid)[0])
 
 
 def capture(scene: Any, rays: Any, shape: Any) -> Capture:
