@@ -151,6 +151,20 @@ def test_a_point_light_inside_the_candle_matches_the_references_direct_light():
     assert np.abs(_blocks(maps) - _blocks(reference)).max() < 0.08 * reference[mask].mean()
 
 
+def test_directional_lights_drawn_from_a_sky_converge_to_its_light():
+    """Paper III, Fig. 15, made progressive: fresh directions per frame, E_k = L/(count·pdf)."""
+    description = preset("marble", floor=False, light="environment", environment_radiance=1.0)
+    reference = _reference_passes(description, passes=16).mean(axis=0)
+    maps = _maps(description, replace(DIRECT, environment_lights=8), frames=48).image
+    mask = reference.mean(axis=2) > 0.05
+    assert mask.sum() > 300
+    assert maps[mask].sum() / reference[mask].sum() == pytest.approx(1.0, abs=0.04)
+    # and the sky itself, seen past the object (two pixels clear of its antialiased edge), is the sky
+    from scipy.ndimage import binary_dilation
+
+    np.testing.assert_allclose(maps[~binary_dilation(_sphere_mask(description), iterations=2)], 1.0, rtol=1e-5)
+
+
 def test_ketchup_shows_no_colour_shift():
     """σtr differs by more than 10× between ketchup's bands; each band keeps its own samples."""
     description = preset("ketchup", floor=False)

@@ -22,11 +22,10 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.fixture
-def server():
+def _serve(*options: str):
     port = _free_port()
     proc = subprocess.Popen([sys.executable, "-m", "scatterlab", "view", "--port", str(port), "--width", "96",
-                             "--height", "72"], stderr=subprocess.PIPE, text=True, env={**os.environ})
+                             "--height", "72", *options], stderr=subprocess.PIPE, text=True, env={**os.environ})
     url = f"http://127.0.0.1:{port}/"
     deadline = time.time() + 120
     while time.time() < deadline:
@@ -41,6 +40,22 @@ def server():
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=30)
+
+
+@pytest.fixture
+def server():
+    yield from _serve()
+
+
+@pytest.fixture
+def translucent_server():
+    yield from _serve("--scene", "marble")
+
+
+def _browser(p):
+    return p.chromium.launch(executable_path=CHROMIUM, args=[
+        "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+        "--no-first-run", "--disable-sync"])
 
 
 def _worker_pid(url: str) -> int:
@@ -80,9 +95,7 @@ def test_page_counts_samples_reacts_to_sliders_and_compares_a_photo(server, tmp_
     photo = tmp_path / "photo.png"
     iio.imwrite(photo, np.full((72, 96, 3), 180, np.uint8))
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=[
-            "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-            "--no-first-run", "--disable-sync"])
+        browser = _browser(p)
         try:
             page = browser.new_page()
             page.goto(url)
@@ -99,5 +112,31 @@ def test_page_counts_samples_reacts_to_sliders_and_compares_a_photo(server, tmp_
             page.wait_for_function("document.getElementById('metrics').textContent.includes('RMSE')", timeout=60_000)
             assert "SSIM" in page.text_content("#metrics") and page.text_content("#error") == ""
             assert page.is_visible("#reference")
+        finally:
+            browser.close()
+
+
+def test_translucent_mode_picks_a_material_and_orbits_on_cached_maps(translucent_server):
+    from playwright.sync_api import sync_playwright
+
+    _, url = translucent_server
+    with sync_playwright() as p:
+        browser = _browser(p)
+        try:
+            page = browser.new_page()
+            page.goto(url)
+            page.wait_for_function("document.getElementById('stats').textContent.includes('frames')", timeout=90_000)
+            assert "translucent" in page.text_content("#title")
+            assert page.is_visible("#slider-light_azimuth_deg")
+            page.select_option("#choice-material", "ketchup")
+            page.wait_for_function("document.getElementById('stats').textContent.includes('change #1')", timeout=60_000)
+            box = page.locator("#render").bounding_box()
+            page.mouse.move(box["x"] + 40, box["y"] + 30)
+            page.mouse.down()
+            page.mouse.move(box["x"] + 60, box["y"] + 30)
+            page.mouse.up()
+            page.wait_for_function("document.getElementById('stats').textContent.includes('kept: maps')",
+                                   timeout=60_000)
+            assert page.text_content("#error") == ""
         finally:
             browser.close()

@@ -212,7 +212,8 @@ def environment_lights(scene: Any, shape: Any, count: int, seed: int, centre: np
     it.p = mi.Point3f(*np.asarray(centre).tolist())
     ds, weight = emitter.sample_direction(it, mi.Point2f(*u.T.astype(np.float32)))
     directions = np.array(ds.d, dtype=float).reshape(3, -1).T
-    weights = np.array(weight, dtype=float).reshape(3, -1).T / count
+    # a constant sky returns one weight for all directions: broadcast it
+    weights = np.broadcast_to(np.array(weight, dtype=float).reshape(3, -1).T, (count, 3)) / count
     weights = np.where(np.isfinite(weights), weights, 0.0)  # keep every light: a fixed count, one kernel
     return [directional_light(scene, shape, d, opaque(mi.Color3f, w), centre, radius, resolution)
             for d, w in zip(directions, weights)]
