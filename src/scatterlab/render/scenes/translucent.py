@@ -85,7 +85,8 @@ class TranslucentScene:
 
     def __post_init__(self) -> None:
         check_fields(self, "scene", {
-            "size_m": (1e-4, 100.0, "m"), "material_scale": (1e-6, 1e6), "albedo_scale": (0.0, 1.0), "light_elevation_deg": (-90.0, 90.0),
+            "size_m": (1e-4, 100.0, "m"), "material_scale": (1e-6, 1e6), "albedo_scale": (0.0, 1.0),
+            "light_elevation_deg": (-90.0, 90.0),
             "light_azimuth_deg": (-360.0, 360.0), "irradiance_w_per_m2": (0.0, 1e6), "environment_radiance": (0.0, 1e6),
             "floor_albedo": (0.0, 1.0), "camera_elevation_deg": (-89.0, 89.0), "camera_azimuth_deg": (-360.0, 360.0),
             "camera_distance": (0.6, 1000.0), "fov_deg": (1.0, 150.0), "time_s": (0.0, 1e6, "s"),

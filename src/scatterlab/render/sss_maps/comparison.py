@@ -54,7 +54,10 @@ def rmse(reference: np.ndarray, image: np.ndarray) -> float:
 
 def converged_reference(description: TranslucentScene, *, width: int, height: int, spp: int = CONVERGED_SPP,
                         seed: int = 1 << 20, progress: bool = False) -> RenderResult:
-    """The reference renderer (probe estimator) run to ``spp`` samples per pixel, on seeds the equal-time runs do not use."""
+    """The reference renderer (probe estimator) run to ``spp`` samples per pixel.
+
+    Its seeds start far from those of the equal-time runs, so its noise is independent of theirs.
+    """
     scene = load_scene(description, method="reference", width=width, height=height)
     return ProgressiveRenderer(scene, spp_per_pass=16, seed=seed).run(spp=spp, progress=progress)
 

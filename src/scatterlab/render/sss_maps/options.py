@@ -48,6 +48,7 @@ class MapsOptions:
                 raise ScatterLabError(f"maps.{name} must be an integer, got {value!r}")
         check_fields(self, "maps", {
             "maps": (1, 256), "samples": (1, 4096), "map_resolution": (8, 4096), "light_resolution": (8, 8192),
-            "vpls": (0, 4096), "environment_lights": (0, 256), "bounce_lights": (0, 256), "cavity_layers": (0, 8), "bias_texels": (0.0, 1e3), "comb_texels": (0.0, 1e3),
+            "vpls": (0, 4096), "environment_lights": (0, 256), "bounce_lights": (0, 256), "cavity_layers": (0, 8),
+            "bias_texels": (0.0, 1e3), "comb_texels": (0.0, 1e3),
             "filter_radius": (0, 8),
         })

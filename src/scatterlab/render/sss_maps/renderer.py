@@ -64,8 +64,10 @@ class MapsRenderer(ProgressiveRenderer):
     # ---- scene changes
 
     def update(self, description: TranslucentScene) -> str:
-        """Apply a changed description; returns what it kept: "maps" (camera moved), "scene" (object moved) or "none"."""
-        changed = {f.name for f in fields(TranslucentScene) if getattr(description, f.name) != getattr(self.description, f.name)}
+        """Apply a changed description; returns what it kept: "maps" (only the camera moved), "scene" (the
+        object moved or deformed: same Mitsuba scene, new maps) or "none" (rebuilt)."""
+        changed = {f.name for f in fields(TranslucentScene)
+                   if getattr(description, f.name) != getattr(self.description, f.name)}
         if not changed:
             return "maps"
         if changed <= set(CAMERA_FIELDS):
