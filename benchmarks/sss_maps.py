@@ -139,6 +139,7 @@ def coverage(args) -> None:
     import drjit as dr
 
     from scatterlab.render.sss_maps.options import MapsOptions
+    from scatterlab.render.sss.sampling import seeded_rng
     from scatterlab.render.sss_maps.radiosity import scattered_radiosity
 
     mi = mitsuba()
@@ -164,7 +165,8 @@ def coverage(args) -> None:
         p, n = dr.gather(mi.Point3f, hit.p, seen), dr.gather(mi.Normal3f, hit.sh_frame.n, seen)
         pixels = dr.width(seen)
         for label, work in (("uncached", lambda s: scattered_radiosity(p, n, lights, renderer.model,
-                                                                      renderer.radius_sampler, samples, _rng(mi, pixels, s))),
+                                                                      renderer.radius_sampler, samples,
+                                                                      seeded_rng(dr.arange(mi.UInt32, pixels), s))),
                             ("lookup", lambda s: renderer.lookup.radiosity(p, n, mi.Bool(True))[0])):
             dr.eval(work(0))  # compile
             tick = time.perf_counter()
@@ -188,13 +190,6 @@ def coverage(args) -> None:
     _emit(args, {"part": "coverage", "maps_ms": maps_ms, "uncached_us_per_pixel": 1e3 * uncached_per_px,
                  "lookup_us_per_pixel": 1e3 * lookup_per_px, "break_even_pixels": break_even,
                  "break_even_share_1024": share})
-
-
-def _rng(mi, count: int, seed: int):
-    import drjit as dr
-
-    state, sequence = mi.sample_tea_32(dr.arange(mi.UInt32, count), dr.opaque(mi.UInt32, seed))
-    return mi.PCG32(size=count, initstate=mi.UInt64(state), initseq=mi.UInt64(sequence))
 
 
 def main() -> None:

@@ -250,11 +250,12 @@ def test_the_candle_lights_the_floor_through_vpls_and_not_at_zero_albedo():
 
 def test_vpls_are_placed_on_backlit_surfaces_only_for_a_light_inside():
     renderer = _maps(preset("candle"), MapsOptions(vpls=128, bounce_lights=0), frames=1)
-    mi = _mi()
+    from scatterlab.render.sss_maps.views import rays_from
+
     light = renderer.main_light.view.position
     points, normals = renderer.vpls.positions_np, renderer.vpls.normals_np
     start = points + normals * 1e-6
-    rays = mi.Ray3f(mi.Point3f(*start.T.astype(np.float32)), mi.Vector3f(*(light - start).T.astype(np.float32)))
+    rays = rays_from(start, light - start)
     rays.maxt = 1 - 1e-4
     assert renderer.vpls.count > 40
     assert np.all(np.array(renderer.scene.ray_test(rays)))  # the flame sees none of them

@@ -63,6 +63,13 @@ class RadiusSampler:
         return sigma, mass
 
 
+def seeded_rng(index: Any, seed: int) -> Any:
+    """A PCG32 stream per element, decorrelated by TEA from (element ``index``, ``seed``); the seed
+    enters the kernel as an opaque value, so a new seed per frame does not recompile it."""
+    state, sequence = mi.sample_tea_32(index, dr.opaque(mi.UInt32, int(seed) & 0xFFFFFFFF))
+    return mi.PCG32(size=dr.width(index), initstate=mi.UInt64(state), initseq=mi.UInt64(sequence))
+
+
 def pick_channel(u: Any) -> tuple[Any, Any]:
     """A colour band chosen uniformly, and u rescaled to [0, 1) for reuse."""
     scaled = u * 3.0

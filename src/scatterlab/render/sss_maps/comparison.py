@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from scatterlab.compare import metrics
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.progressive import ProgressiveRenderer, RenderResult
 from scatterlab.render.scenes.translucent import TranslucentScene, load_scene
@@ -46,10 +47,11 @@ class MethodResult:
 
 
 def rmse(reference: np.ndarray, image: np.ndarray) -> float:
-    """Root mean square of the difference over all pixels and colour bands."""
+    """Root mean square of the difference over all pixels and colour bands (:func:`scatterlab.compare.metrics.rmse`)."""
     if reference.shape != image.shape:
         raise ScatterLabError(f"images differ in shape: {reference.shape} vs {image.shape}")
-    return float(np.sqrt(np.mean((np.asarray(image, np.float64) - np.asarray(reference, np.float64)) ** 2)))
+    everywhere = np.ones(reference.shape[:2], dtype=bool)
+    return metrics.rmse(np.asarray(reference, np.float64), np.asarray(image, np.float64), everywhere)
 
 
 def converged_reference(description: TranslucentScene, *, width: int, height: int, spp: int = CONVERGED_SPP,

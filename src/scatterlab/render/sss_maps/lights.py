@@ -29,7 +29,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from scatterlab.render.sss.sampling import fresnel_transmittance
+from scatterlab.render.sss.sampling import fresnel_transmittance, seeded_rng
 from scatterlab.render.sss_maps.directions import square_to_sphere, stratified_square
 from scatterlab.render.sss_maps.views import Capture, CubeView, OrthographicView, capture, opaque
 
@@ -187,9 +187,7 @@ def _reflected(scene: Any, shape: Any, buffer: Capture, towards: np.ndarray, see
     other = valid & hit.is_valid() & (hit.shape != mi.ShapePtr(shape))
     bsdf = hit.bsdf()
     other &= mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
-    state, sequence = mi.sample_tea_32(dr.arange(mi.UInt32, dr.width(valid)),
-                                       dr.opaque(mi.UInt32, int(seed) & 0xFFFFFFFF))
-    rng = mi.PCG32(size=dr.width(valid), initstate=mi.UInt64(state), initseq=mi.UInt64(sequence))
+    rng = seeded_rng(dr.arange(mi.UInt32, dr.width(valid)), seed)
     ds, weight = scene.sample_emitter_direction(hit, mi.Point2f(rng.next_float32(), rng.next_float32()), True, other)
     value = bsdf.eval(mi.BSDFContext(), hit, hit.to_local(ds.d), other) * weight
     return dr.select(other & (ds.pdf > 0) & dr.all(dr.isfinite(value)), value, 0.0)

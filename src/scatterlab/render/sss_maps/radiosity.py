@@ -21,8 +21,8 @@ import mitsuba as mi
 import numpy as np
 
 from scatterlab.render.sss.model import ModelEvaluator
-from scatterlab.render.sss.sampling import RadiusSampler, fresnel_transmittance
-from scatterlab.render.sss_maps.views import OrthographicView, capture
+from scatterlab.render.sss.sampling import RadiusSampler, fresnel_transmittance, seeded_rng
+from scatterlab.render.sss_maps.views import OrthographicView, capture, rays_from
 
 
 def scattered_radiosity(xo: Any, no: Any, lights: list, model: ModelEvaluator, radius: RadiusSampler,
@@ -76,21 +76,13 @@ class RadiosityMaps:
 
     def capture(self, object_scene: Any, shape: Any) -> None:
         """Ray-cast every map's view of the object (position, normal, depth) and clear the sums."""
-        parts = [capture(object_scene, view.rays(), shape) for view in self.views]
-        self.positions = mi.Point3f(*(np.concatenate([np.array(getattr(p.positions, c)) for p in parts])
-                                      for c in "xyz"))
-        self.normals = mi.Normal3f(*(np.concatenate([np.array(getattr(p.normals, c)) for p in parts]) for c in "xyz"))
-        self.depth = mi.Float(np.concatenate([np.array(p.depth) for p in parts]))
-        self.valid = mi.Bool(np.concatenate([np.array(p.valid) for p in parts]))
+        origins, directions = zip(*(view.ray_arrays() for view in self.views))
+        seen = capture(object_scene, rays_from(np.concatenate(origins), np.concatenate(directions)), shape)
+        self.positions, self.normals, self.depth, self.valid = seen.positions, seen.normals, seen.depth, seen.valid
         self._texels = dr.compress(self.valid)
         self.sum = dr.zeros(mi.Color3f, self.size)
         self.latest = dr.zeros(mi.Color3f, self.size)
         self.frames = 0
-
-    @property
-    def texel_count(self) -> int:
-        """Texels that see the object (those estimated each frame)."""
-        return int(dr.width(self._texels))
 
     def update(self, lights: list, model: ModelEvaluator, radius: RadiusSampler, samples_per_band: int,
                seed: int) -> None:
@@ -98,9 +90,7 @@ class RadiosityMaps:
         texels = self._texels
         xo = dr.gather(mi.Point3f, self.positions, texels)
         no = dr.gather(mi.Normal3f, self.normals, texels)
-        state, sequence = mi.sample_tea_32(texels, dr.opaque(mi.UInt32, int(seed) & 0xFFFFFFFF))
-        rng = mi.PCG32(size=dr.width(texels), initstate=mi.UInt64(state), initseq=mi.UInt64(sequence))
-        value = scattered_radiosity(xo, no, lights, model, radius, samples_per_band, rng)
+        value = scattered_radiosity(xo, no, lights, model, radius, samples_per_band, seeded_rng(texels, seed))
         latest = dr.zeros(mi.Color3f, self.size)
         dr.scatter(latest, value, texels)
         self.latest = latest

@@ -26,6 +26,12 @@ def opaque(cls: Any, values: Any) -> Any:
     return cls(*(dr.opaque(mi.Float, float(x)) for x in np.atleast_1d(values)))
 
 
+def rays_from(origins: np.ndarray, directions: np.ndarray) -> Any:
+    """A ``mi.Ray3f`` batch from (n, 3) numpy origins and directions."""
+    return mi.Ray3f(mi.Point3f(*np.asarray(origins).T.astype(np.float32)),
+                    mi.Vector3f(*np.asarray(directions).T.astype(np.float32)))
+
+
 @dataclass
 class Capture:
     """What a view saw per texel: the object's position, shading normal and depth along the ray (−∞ where invalid)."""
@@ -67,15 +73,18 @@ class OrthographicView:
                                opaque(mi.Vector3f, self.e2), opaque(mi.Float, self.radius),
                                opaque(mi.Float, self.texel))
 
-    def rays(self) -> Any:
-        """One ray per texel centre, row-major (b, then a)."""
+    def ray_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(origins, directions), each (res², 3): one ray per texel centre, row-major (b, then a)."""
         h, n = self.texel, self.resolution
         a = -self.radius + (np.arange(n) + 0.5) * h
         aa, bb = np.meshgrid(a, a)
         origins = (self.centre + 2.0 * self.radius * self.towards + aa.reshape(-1, 1) * self.e1
                    + bb.reshape(-1, 1) * self.e2)
-        direction = np.broadcast_to(-self.towards, origins.shape)
-        return mi.Ray3f(mi.Point3f(*origins.T.astype(np.float32)), mi.Vector3f(*direction.T.astype(np.float32)))
+        return origins, np.broadcast_to(-self.towards, origins.shape)
+
+    def rays(self) -> Any:
+        """One ray per texel centre, row-major (b, then a)."""
+        return rays_from(*self.ray_arrays())
 
     def plane(self, x: Any) -> tuple[Any, Any]:
         """(a, b) of world points ``x``."""
@@ -124,8 +133,7 @@ class CubeView:
             d[:, (axis + 2) % 3] = tt
             directions.append(d / np.linalg.norm(d, axis=1, keepdims=True))
         d = np.concatenate(directions)
-        origins = np.broadcast_to(self.position, d.shape)
-        return mi.Ray3f(mi.Point3f(*origins.T.astype(np.float32)), mi.Vector3f(*d.T.astype(np.float32)))
+        return rays_from(np.broadcast_to(self.position, d.shape), d)
 
     def nearest(self, d: Any) -> Any:
         """The texel index of directions ``d`` (any length)."""

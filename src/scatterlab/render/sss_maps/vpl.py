@@ -19,7 +19,9 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
+from scatterlab.render.sss.sampling import fresnel_transmittance
 from scatterlab.render.sss_maps.directions import halton_directions
+from scatterlab.render.sss_maps.views import rays_from
 
 #: The VPL directions' scrambling seed: fixed, so that every frame uses the same directions.
 VPL_SEED = 20170101
@@ -34,13 +36,12 @@ class VirtualPointLights:
                  backlit_from: np.ndarray | None = None, scene: Any = None) -> None:
         self.count = 0
         if count == 0:
-            self.positions_np = self.normals_np = self.directions = np.zeros((0, 3))
+            self.positions_np = self.normals_np = np.zeros((0, 3))
             self.areas_np = np.zeros(0)
             return
         directions = halton_directions(count, seed=VPL_SEED)
         origins = np.asarray(centre) + 2.0 * radius * directions
-        rays = mi.Ray3f(mi.Point3f(*origins.T.astype(np.float32)), mi.Vector3f(*(-directions).T.astype(np.float32)))
-        hit = object_scene.ray_intersect(rays)
+        hit = object_scene.ray_intersect(rays_from(origins, -directions))
         valid = np.array(hit.is_valid())
         positions = np.array(hit.p, dtype=float).reshape(3, -1).T
         normals = np.array(hit.sh_frame.n, dtype=float).reshape(3, -1).T
@@ -48,7 +49,6 @@ class VirtualPointLights:
             valid &= ~self._lit(scene, positions, normals, np.asarray(backlit_from), radius)
         cosine = np.maximum(np.abs(np.sum(normals * directions, axis=1)), MIN_PATCH_COSINE)
         areas = 4.0 * np.pi / count * np.sum((positions - centre) ** 2, axis=1) / cosine
-        self.directions = directions[valid]
         self.positions_np, self.normals_np, self.areas_np = positions[valid], normals[valid], areas[valid]
         self.count = int(valid.sum())
         self.positions = mi.Point3f(*self.positions_np.T.astype(np.float32))
@@ -59,14 +59,10 @@ class VirtualPointLights:
     def _lit(scene: Any, positions: np.ndarray, normals: np.ndarray, light: np.ndarray, radius: float) -> np.ndarray:
         """Whether the point light at ``light`` reaches each surface point directly."""
         start = positions + normals * (1e-4 * radius)
-        rays = mi.Ray3f(mi.Point3f(*start.T.astype(np.float32)), mi.Vector3f(*(light - start).T.astype(np.float32)))
+        rays = rays_from(start, light - start)
         rays.maxt = 1.0 - 1e-4
         facing = np.sum(normals * (light - positions), axis=1) > 0
         return facing & ~np.array(scene.ray_test(rays))
-
-    @property
-    def total_area(self) -> float:
-        return float(self.areas_np.sum())
 
 
 class VPLGather:
@@ -108,7 +104,7 @@ class VPLGather:
             ok = active & (cos_vpl > 0) & (dr.dot(si.n, direction) > 0)
             ok &= self._visible(scene, si, xv + nv * self.offset, ok)
             f = bsdf.eval(ctx, si, si.to_local(direction), ok)  # includes cos θₒ
-            g = cos_vpl * (1.0 - mi.fresnel(cos_vpl, self.eta)[0]) / dr.maximum(distance2, area * dr.inv_pi)
+            g = cos_vpl * fresnel_transmittance(cos_vpl, self.eta) / dr.maximum(distance2, area * dr.inv_pi)
             first += dr.select(ok, f * g * dr.gather(mi.Color3f, self.first, v, ok), 0.0)
             second += dr.select(ok, f * g * dr.gather(mi.Color3f, self.second, v, ok), 0.0)
             v += 1
