@@ -5,7 +5,9 @@ import pytest
 
 from scatterlab import ScatterLabError
 from scatterlab.compare import Region
-from scatterlab.fit.synthesis import NOISE_SEED_PAIRS, CachedRenderer, FitParameter, analysis_by_synthesis
+from scatterlab.fit.refine import Refinement, combine
+from scatterlab.fit.synthesis import (NOISE_SEED_PAIRS, REFINE_REPLICATES, CachedRenderer, FitParameter,
+                                     analysis_by_synthesis)
 from scatterlab.fit.cost import block_adjoint, block_means, cost
 
 Y, X = np.mgrid[0:24, 0:32] / 32.0
@@ -38,8 +40,41 @@ def test_recovers_parameters_with_noise_and_an_unknown_exposure(truth_a, truth_b
     assert result.estimate["a"] == pytest.approx(truth_a, rel=0.15)
     low, high = result.uncertainty["a"]
     assert low <= result.estimate["a"] <= high and not result.warnings
-    # two seeds per point: grid, ≤ 4 Gauss–Newton steps of three points, the noise floor
-    assert result.renders <= 2 * (len(PARAMS[0].grid) * len(PARAMS[1].grid) + 4 * 3 + NOISE_SEED_PAIRS)
+    # two seeds per point: grid, per replicate ≤ 4 Gauss–Newton steps of three points, the noise floor
+    grid = len(PARAMS[0].grid) * len(PARAMS[1].grid)
+    assert result.renders <= 2 * (grid + REFINE_REPLICATES * 4 * 3 + NOISE_SEED_PAIRS)
+
+
+def test_the_interval_holds_the_truth_as_often_as_it_says():
+    # The renderer's noise grows with a, and its Jacobian's noise rides on the residuals' (common random
+    # numbers): the single sandwich interval held the truth in 20 of 40 fits (rms z 2.4), the pooled
+    # replicates with the two-sample gradient in 36 (rms z 1.07). At an honest 95 %, 40 fits miss ≥ 9
+    # times with probability 1.3e-4; rms z of 40 standard normals lies in [0.72, 1.29] with 99 % (the
+    # bounds allow for the pooled interval's designed conservatism and its few degrees of freedom).
+    a_only = [PARAMS[0]]
+    z, covered = [], 0
+    for k in range(40):
+        rng = np.random.default_rng(k)
+        truth = float(rng.uniform(0.5, 3.0))
+        photo = 1.4 * scene(truth, 1.0) + rng.normal(0, 0.01, (24, 32, 3))
+        result = analysis_by_synthesis(noisy_renderer(), photo, Region(patch=(2, 2, 28, 20)), a_only, seed=100 * k,
+                                       progress=False)
+        low, high = result.uncertainty["a"]
+        covered += low <= truth <= high
+        z.append((result.estimate["a"] - truth) / ((high - low) / 4))
+    assert covered >= 32
+    assert 0.6 <= float(np.sqrt(np.mean(np.square(z)))) <= 1.5
+
+
+def test_replicates_pool_their_spread_into_the_covariance():
+    def replicate(u: float, variance: float) -> Refinement:
+        return Refinement({"a": u}, {}, np.eye(1), 2, True, np.array([u]), np.array([[variance]]))
+
+    pooled = combine([replicate(1.0, 0.01), replicate(1.4, 0.03)], a_only := [PARAMS[0]], {"a": 0.0})
+    assert pooled.estimate["a"] == pytest.approx(1.2)
+    assert pooled.covariance[0, 0] == pytest.approx(0.02 + 0.4**2 / 4)  # mean sandwich + S/R with S = d²/2, R = 2
+    assert pooled.interval["a"] == pytest.approx((1.2 - 2 * np.sqrt(0.06), 1.2 + 2 * np.sqrt(0.06)))
+    assert combine([replicate(1.0, 0.01)], a_only, {"a": 0.0}).covariance[0, 0] == 0.01
 
 
 def test_the_two_seed_cost_removes_the_variance_bias():

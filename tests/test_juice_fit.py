@@ -4,8 +4,8 @@ A "photograph" is rendered at parameters drawn at random (fixed generator seed),
 the fit's samples, another seed, a 1.25× exposure and sensor noise. The spread of the
 refined concentration over fit seeds is ≈ 10 % at 128 spp (benchmarks/RESULTS.md, and
 docs/notes/analysis-by-synthesis.md), ≈ 7 % at the test's 192 spp, so the issue's 15 % is
-≥ 2σ. The reported ±2σ interval is known to be optimistic (it held the truth in 9 of 13
-measured fits), so the tests check the issue's criteria, not its coverage.
+≥ 2σ. The interval's coverage is measured by benchmarks/fit_coverage.py (9 of 10 juice fits) and
+asserted on a fast synthetic renderer in tests/test_fit.py; here the tests check the issue's criteria.
 """
 
 import json
@@ -16,7 +16,7 @@ import pytest
 from scatterlab import ScatterLabError
 from scatterlab.cli import main
 from scatterlab.compare import Region
-from scatterlab.fit.synthesis import NOISE_SEED_PAIRS
+from scatterlab.fit.synthesis import NOISE_SEED_PAIRS, REFINE_REPLICATES
 from scatterlab.fit.liquid_glass import LiquidRenderer, downsample, fit_liquid, fit_parameters
 from scatterlab.materials import get_liquid
 from scatterlab.render.scenes.liquid_glass import LiquidGlassScene
@@ -46,7 +46,8 @@ def test_recovers_concentration_and_storage_from_a_photograph():
     low, high = result.uncertainty["concentration"]
     assert low < result.estimate["concentration"] < high and not result.warnings
     grid = len(JUICE_PARAMETERS["concentration"].grid) * len(JUICE_PARAMETERS["storage_days"].grid)
-    assert result.renders <= 2 * grid + 4 * 6 + 2 * NOISE_SEED_PAIRS  # grid pairs, ≤ 4 Gauss–Newton steps, noise floor
+    # grid pairs, per replicate ≤ 4 Gauss–Newton steps of 6 renders, the noise floor
+    assert result.renders <= 2 * grid + REFINE_REPLICATES * 4 * 6 + 2 * NOISE_SEED_PAIRS
 
 
 @pytest.mark.parametrize("channel, method", [("glass_sigma_a_red_per_m", "grid+refine"),

@@ -93,13 +93,14 @@ def test_every_cli_choice_list_is_its_registry():
     from scatterlab.brdf.synthetic import PRESETS as BRDF_PRESETS
     from scatterlab.bssrdf.dipoles import MODELS
     from scatterlab.cli import build_parser
+    from scatterlab.distributed.executors import EXECUTORS
     from scatterlab.fit.synthesis import METHODS as FIT_METHODS
     from scatterlab.materials import names as liquids
     from scatterlab.optics.mie import HOST_ABSORPTION_TREATMENTS
     from scatterlab.render.backend import VARIANTS
     from scatterlab.render.integrators import INTEGRATORS
     from scatterlab.render.merl import INTERPOLATIONS, RGB_READINGS, SAMPLING
-    from scatterlab.render.scenes.translucent import LIGHTS, METHODS
+    from scatterlab.render.scenes.translucent import LIGHTS, METHODS, PROGRESSIVE_METHODS
     from scatterlab.render.sss import ESTIMATORS
     from scatterlab.stable.names import SCENES, TECHNIQUES
 
@@ -115,6 +116,10 @@ def test_every_cli_choice_list_is_its_registry():
         (("brdf", "render"), "--sampling"): SAMPLING, (("brdf", "render"), "--interpolation"): INTERPOLATIONS,
         (("brdf", "render"), "--rgb"): RGB_READINGS, (("brdf", "render"), "--variant"): VARIANTS,
         (("brdf", "synth"), "--preset"): (*BRDF_PRESETS, "all"),
+        (("sweep", "render"), "--executor"): EXECUTORS, (("fit", "juice"), "--executor"): EXECUTORS,
+        (("sweep", "render"), "--integrator"): INTEGRATORS, (("sweep", "render"), "--variant"): VARIANTS,
+        (("sweep", "sss"), "--method"): PROGRESSIVE_METHODS, (("sweep", "sss"), "--estimator"): ESTIMATORS,
+        (("render", "grid"), "--executor"): EXECUTORS,
     }
     for (path, flag), registry in expected.items():
         assert _choices(parser, path, flag) == tuple(registry), (path, flag)

@@ -26,7 +26,7 @@ class OneLineErrorParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from scatterlab.cli import brdf, capture, compare, fit, materials, optics, render, sss, stable, view
+    from scatterlab.cli import brdf, capture, compare, fit, materials, optics, render, sss, stable, sweep, view
 
     parser = OneLineErrorParser(prog="scatterlab", description="ScatterLab: predict, render and validate the appearance "
                                 "of translucent and transparent materials. Run 'scatterlab GROUP --help' for the commands.")
@@ -42,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     stable.register(groups)
     brdf.register(groups)
     capture.register(groups)
+    sweep.register(groups)
     return parser
 
 

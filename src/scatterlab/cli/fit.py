@@ -8,6 +8,7 @@ import json
 import sys
 
 from scatterlab.cli._arguments import add_image_flags, image_encoding, integer, region_from
+from scatterlab.cli._executors import add_executor_flags, executor_from
 from scatterlab.cli._liquids import add_recipe_command, for_each_liquid
 from scatterlab.fit.synthesis import METHODS
 
@@ -50,6 +51,7 @@ def _add_fit_flags(parser: argparse.ArgumentParser, numbers: list[str] | None, g
     parser.add_argument("--spp", type=integer(1, 65536), default=128,
                         help="samples per pixel per render (default 128: the juice's concentration within ~10 %%)")
     parser.add_argument("--seed", type=integer(0, 2**30), default=0)
+    add_executor_flags(parser, default="serial")
     parser.add_argument("--plot", metavar="FILE.png", help="write the error landscape")
     parser.add_argument("--overwrite", action="store_true", help="allow --plot to replace a file")
     parser.add_argument("--json", action="store_true", help="print JSON on stdout")
@@ -78,8 +80,18 @@ def run_fit(args: argparse.Namespace) -> int:
     description = (load_json(LiquidGlassScene, args.scene) if args.scene else LiquidGlassScene()).with_liquid_model(
         liquid.name)
     parameters = [names[p] for p in requested]
-    result = fit_liquid(photo, region, description=description, parameters=parameters, method=args.method,
-                        width=args.width, spp=args.spp, seed=args.seed, progress=not args.json)
+    options = dict(description=description, parameters=parameters, method=args.method, width=args.width,
+                   spp=args.spp, seed=args.seed, progress=not args.json)
+    if args.executor == "serial" and not (args.workers or args.address):
+        result = fit_liquid(photo, region, **options)
+    else:
+        from scatterlab.distributed.fit import fit_liquid_on
+
+        executor = executor_from(args)
+        try:
+            result = fit_liquid_on(executor, photo, region, **options)
+        finally:
+            executor.close()
     if args.plot:
         log_x = fit_parameters(liquid)[parameters[0]].log_scale
         path = plot_landscape(result, args.plot, log_x=log_x, overwrite=args.overwrite)

@@ -8,6 +8,7 @@ import json
 import sys
 
 from scatterlab.cli._arguments import integer, number, number_list, positive_int
+from scatterlab.cli._executors import add_executor_flags
 from scatterlab.cli._liquids import (add_parameter_flags, add_recipe_command, add_set_flag, for_each_liquid,
                                      given_values, vary)
 from scatterlab.render.backend import VARIANTS
@@ -70,6 +71,7 @@ def _add_grid_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--width", type=positive_int, default=160, metavar="W", help="cell width (default 160)")
     parser.add_argument("--height", type=positive_int, default=120, metavar="H", help="cell height (default 120)")
     parser.add_argument("--out", required=True, metavar="FILE.png")
+    add_executor_flags(parser, default="serial")
 
 
 def _add_common_flags(parser: argparse.ArgumentParser) -> None:
@@ -90,12 +92,12 @@ def _add_common_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
 
 
-def _description(args: argparse.Namespace, model: str | None, changes: dict):
-    """The scene (--scene or the default) holding liquid ``model`` (the scene's own if None) with ``changes``."""
+def scene_description(scene: str | None, model: str | None, changes: dict):
+    """The scene (the ``scene`` file or the default) holding liquid ``model`` (the scene's own if None) with ``changes``."""
     from scatterlab.render.scenes.description import load_json
     from scatterlab.render.scenes.liquid_glass import LiquidGlassScene
 
-    description = load_json(LiquidGlassScene, args.scene) if args.scene else LiquidGlassScene()
+    description = load_json(LiquidGlassScene, scene) if scene else LiquidGlassScene()
     if model is not None:
         description = description.with_liquid_model(model)
     return description.with_liquid(**changes) if changes else description
@@ -113,7 +115,7 @@ def run_liquid(args: argparse.Namespace) -> int:
     from scatterlab.render.scenes.liquid_glass import load_scene, scene_optics
 
     liquid = args.liquid_model or get_liquid(args.recipe)
-    description = _description(args, liquid.name, given_values(args, liquid))
+    description = scene_description(args.scene, liquid.name, given_values(args, liquid))
     optics = scene_optics(description)  # validates the liquid's parameters before any rendering
     check_outputs(args.out, overwrite=args.overwrite)
     if args.save_scene:
@@ -137,15 +139,15 @@ def run_grid(args: argparse.Namespace) -> int:
 
     if len(args.vary) > 2:
         raise ScatterLabError("--vary at most twice (columns, then rows)")
-    liquid = get_liquid(args.liquid or _description(args, None, {}).liquid.model)
+    liquid = get_liquid(args.liquid or scene_description(args.scene, None, {}).liquid.model)
     axes = [vary(liquid, text) for text in args.vary]
-    return _grid(args, _description(args, liquid.name, given_values(args, liquid)), axes[0],
+    return _grid(args, scene_description(args.scene, liquid.name, given_values(args, liquid)), axes[0],
                  axes[1] if len(axes) > 1 else None)
 
 
 def run_juice_grid(args: argparse.Namespace) -> int:
     changes = {} if args.soluble_solids is None else {"soluble_solids_g_per_dl": args.soluble_solids}
-    return _grid(args, _description(args, "juice", changes), ("concentration_g_per_l", args.concentrations),
+    return _grid(args, scene_description(args.scene, "juice", changes), ("concentration_g_per_l", args.concentrations),
                  ("storage_days", args.storage_days))
 
 
@@ -157,12 +159,44 @@ def _grid(args: argparse.Namespace, description, columns, rows) -> int:
     if not args.out.lower().endswith(".png"):
         raise ScatterLabError(f"the contact sheet is a PNG; --out must end in .png, got {args.out!r}")
     check_writable(args.out, overwrite=args.overwrite)
-    path, cells = render_grid(description, columns, rows, args.out, width=args.width, height=args.height,
+    if args.executor != "serial" or args.workers or args.address:
+        path, cells = _grid_on_workers(args, description, columns, rows)
+    else:
+        path, cells = render_grid(description, columns, rows, args.out, width=args.width, height=args.height,
                               spp=args.spp, time_limit_s=args.time_limit, spp_per_pass=args.spp_per_pass,
                               seed=args.seed, integrator=args.integrator, max_depth=_max_depth(args, description),
-                              variant=args.variant, progress=not args.quiet, overwrite=args.overwrite)
+                                  variant=args.variant, progress=not args.quiet, overwrite=args.overwrite)
     print(f"wrote {path} ({len(cells)} cells)", file=sys.stderr)
     if args.json:
         json.dump({"file": str(path), "cells": cells}, sys.stdout)
         sys.stdout.write("\n")
     return 0
+
+
+def _grid_on_workers(args: argparse.Namespace, description, columns, rows):
+    """The contact sheet's cells as tasks on Ray workers (through a temporary result store)."""
+    import tempfile
+
+    from scatterlab.cli._executors import executor_from
+    from scatterlab.distributed import ResultStore, sweep_tasks
+    from scatterlab.distributed.sweep import run_sweep, write_sheet
+    from scatterlab.errors import ScatterLabError
+
+    if args.time_limit is not None:
+        raise ScatterLabError("--time-limit works in this process only; give --spp for a grid on workers")
+    liquid = description.liquid.liquid()
+    axes = [(key, liquid.parameter(key).flag, list(values)) for key, values in ([columns, rows] if rows else [columns])]
+    tasks = sweep_tasks(description, axes, width=args.width, height=args.height, spp=args.spp, seed=args.seed,
+                        spp_per_pass=args.spp_per_pass, integrator=args.integrator,
+                        max_depth=_max_depth(args, description), pixel_filter="gaussian")
+    executor = executor_from(args, args.variant)
+    try:
+        with tempfile.TemporaryDirectory() as folder:
+            store = ResultStore(folder)
+            summary = run_sweep(tasks, store, executor, title=f"{liquid.title.lower()} grid", progress=not args.quiet)
+            done = {task.key: store.entry(task) for task in tasks}
+            path = write_sheet(tasks, store, done, f"{liquid.title.lower()} grid", args.out, overwrite=args.overwrite)
+    finally:
+        executor.close()
+    return path, [{**r["parameters"], "spp": r["spp"], "seconds": r["seconds"], "worker": r["worker"]}
+                  for r in summary["results"]]

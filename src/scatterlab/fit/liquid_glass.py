@@ -56,15 +56,17 @@ class LiquidRenderer:
     def __init__(self, description: LiquidGlassScene, *, width: int, height: int, spp: int,
                  integrator: str | None = None, pixel_filter: str = "box") -> None:
         from scatterlab.render.integrators import DEFAULT_INTEGRATOR
-        from scatterlab.render.scenes.liquid_glass import load_scene
+        from scatterlab.render.scenes.liquid_glass import LiquidScenes
 
         if spp < 1:
             raise ScatterLabError(f"samples per pixel must be ≥ 1, got {spp}")
         self.description, self.spp = description, spp
         self.liquid = description.liquid.liquid()
         self._keys = {p.name: p.key for p in self.liquid.parameters if p.kind == "number"}
-        self.scene = load_scene(description, width=width, height=height, integrator=integrator or DEFAULT_INTEGRATOR,
-                                pixel_filter=pixel_filter, max_depth=self.liquid.max_depth)
+        self.options = {"width": width, "height": height, "integrator": integrator or DEFAULT_INTEGRATOR,
+                        "max_depth": self.liquid.max_depth, "pixel_filter": pixel_filter}
+        self._scenes = LiquidScenes()  # each render a function of its parameters alone
+        self.scene = self._scenes.scene(description, **self.options)
         self._differentiable = None  # prbvolpath, loaded on the first gradient
 
     def __call__(self, params: dict, seed: int) -> np.ndarray:
@@ -75,9 +77,9 @@ class LiquidRenderer:
 
     def _set_point(self, params: dict) -> None:
         """Set the media of the loaded scene to the parameters (the description's values otherwise)."""
-        from scatterlab.render.scenes.liquid_glass import scene_optics, update_glass_absorption, update_liquid
+        from scatterlab.render.scenes.liquid_glass import update_glass_absorption
 
-        update_liquid(self.scene, scene_optics(self._described(params)).liquid)
+        self.scene = self._scenes.scene(self._described(params), **self.options)
         if "glass_absorption_scale" in params or any(c in params for c in GLASS_CHANNELS):
             # Otherwise the glass stays as loaded from the description.
             update_glass_absorption(self.scene, tuple(self._glass_sigma_a(params)))
@@ -158,13 +160,14 @@ def downsample(image: np.ndarray, factor: int) -> np.ndarray:
 def fit_liquid(photo: np.ndarray, region: Region, *, description: LiquidGlassScene = LiquidGlassScene(),
                parameters: Sequence[str] = ("concentration", "storage_days"), method: str = "grid+refine",
                width: int = 64, spp: int = 128, integrator: str | None = None, seed: int = 0,
-               progress: bool = True) -> FitResult:
+               progress: bool = True, renderer=None) -> FitResult:
     """Analysis by synthesis of the glass of the description's liquid against ``photo`` (linear RGB)
     over ``region``; ``parameters`` are fit names (:func:`fit_parameters`).
 
     Renders at ``width`` pixels across (the photograph is block-averaged to match), two
     independent seeds per point (see :mod:`scatterlab.fit.synthesis`), exposure matched over
-    the whole image.
+    the whole image. ``renderer`` builds the renderer (default :class:`LiquidRenderer`, in this
+    process; :mod:`scatterlab.distributed.fit` passes one that renders on workers).
     """
     available = fit_parameters(description.liquid.liquid())
     unknown = [p for p in parameters if p not in available]
@@ -182,8 +185,9 @@ def fit_liquid(photo: np.ndarray, region: Region, *, description: LiquidGlassSce
     scaled.select(small.shape)
     if abs(small.shape[1] / small.shape[0] - photo.shape[1] / photo.shape[0]) > 0.05:
         raise ScatterLabError("the photograph's aspect ratio changes too much when reduced; use a larger --width")
-    renderer = LiquidRenderer(description, width=small.shape[1], height=small.shape[0], spp=spp, integrator=integrator)
-    return analysis_by_synthesis(renderer, small, scaled, [available[p] for p in parameters], method=method,
+    build = renderer or LiquidRenderer
+    render = build(description, width=small.shape[1], height=small.shape[0], spp=spp, integrator=integrator)
+    return analysis_by_synthesis(render, small, scaled, [available[p] for p in parameters], method=method,
                                  seed=seed, progress=progress)
 
 

@@ -1,6 +1,9 @@
 """Analysis by synthesis: find scene parameters whose rendering best matches a photograph.
 
-The renderer is any function ``render(params: dict, seed: int) -> image``; for the
+The renderer is any function ``render(params: dict, seed: int) -> image``; with
+``render.render_many([(params, seed), …]) -> [image, …]`` and ``render.batch_size`` it renders
+grid points, Jacobian points and noise-floor seeds that many at a time (on an executor's
+workers, :mod:`scatterlab.distributed.fit`) — the same images, so the same estimate. For the
 ``gradient`` method it also offers ``render.cost_gradient(params, seed, names, adjoint) -> (k,)``, the
 derivative of Σ adjoint·image with respect to the named parameters (reverse-mode
 differentiable rendering). Each point is
@@ -12,14 +15,16 @@ numbers — so the cost varies smoothly with the parameters, and renders are cac
    a starting point: one render pair per point.
 2. ``grid+refine`` and ``gradient`` then refine the continuous parameters by weighted least
    squares on the mean rendering (:mod:`scatterlab.fit.refine`): Gauss–Newton with
-   Jacobians from central differences, or Newton steps along the renderer's own gradients.
+   Jacobians from central differences, or Newton steps along the renderer's own gradients —
+   ``REFINE_REPLICATES`` times from the grid's best point, each with its own seed pair.
 
-The result carries an uncertainty: after refinement the ±2σ interval of the sandwich
-covariance; for a grid alone the range whose cost lies within the noise floor of the best
-point (how much the cost moves when only the seeds change). An interval spanning most of
-a parameter's bounds means the landscape is flat along it — the parameter is not
-identifiable from this region — and strongly correlated parameters trade off against each
-other; the result says so instead of reporting a falsely precise value.
+The result carries an uncertainty: after refinement the ±2σ interval of the replicates'
+pooled covariance (their mean sandwich plus their spread); for a grid alone the range whose
+cost lies within the noise floor of the best point (how much the cost moves when only the
+seeds change). An interval spanning most of a parameter's bounds means the landscape is flat
+along it — the parameter is not identifiable from this region — and strongly correlated
+parameters trade off against each other; the result says so instead of reporting a falsely
+precise value.
 """
 
 from __future__ import annotations
@@ -33,7 +38,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from scatterlab.fit.cost import DEFAULT_BLOCK, block_adjoint, block_means, cost, exposure_ratio, noise_weights
-from scatterlab.fit.refine import refine
+from scatterlab.fit.refine import combine, refine
 from scatterlab.compare.regions import Region
 from scatterlab.errors import ScatterLabError
 
@@ -46,6 +51,8 @@ TRADE_OFF_CORRELATION = 0.9
 DIVERGED_NOISE_FLOORS = 3.0
 #: Seed pairs rendered at the estimate to measure the cost's noise floor.
 NOISE_SEED_PAIRS = 4
+#: Independent refinements (each with its own seed pair) pooled into the estimate and its interval.
+REFINE_REPLICATES = 2
 
 
 @dataclass(frozen=True)
@@ -108,12 +115,31 @@ class CachedRenderer:
         self._cache: dict[tuple, np.ndarray] = {}
         self.renders = 0
 
+    @staticmethod
+    def _key(params: dict, seed: int) -> tuple:
+        return tuple(sorted((k, round(float(v), 9)) for k, v in params.items())), seed
+
     def __call__(self, params: dict, seed: int) -> np.ndarray:
-        key = (tuple(sorted((k, round(float(v), 9)) for k, v in params.items())), seed)
+        key = self._key(params, seed)
         if key not in self._cache:
             self._cache[key] = np.asarray(self._render(dict(params), seed), dtype=np.float64)
             self.renders += 1
         return self._cache[key]
+
+    def prefetch(self, requests: Sequence[tuple[dict, int]]) -> None:
+        """Render the uncached (params, seed) requests together when the renderer can (its ``render_many``,
+        e.g. on several workers); otherwise they are rendered one by one when asked for."""
+        many = getattr(self._render, "render_many", None)
+        if many is None:
+            return
+        missing = {}
+        for params, seed in requests:
+            key = self._key(params, seed)
+            if key not in self._cache:
+                missing[key] = (dict(params), seed)
+        for key, image in zip(missing, many(list(missing.values()))):
+            self._cache[key] = np.asarray(image, dtype=np.float64)
+            self.renders += 1
 
     def cost_gradient(self, params: dict, seed: int, names: Sequence[str], adjoint: np.ndarray) -> np.ndarray:
         self.renders += 1
@@ -143,8 +169,11 @@ def analysis_by_synthesis(render: Renderer, reference: np.ndarray, region: Regio
     def pair(values: dict, base: int = seed) -> tuple[np.ndarray, np.ndarray]:
         return cached(values, base), cached(values, base + 1)
 
+    def prefetch(points: Sequence[dict], bases: Sequence[int] = (seed,)) -> None:
+        cached.prefetch([(values, b + k) for values in points for b in bases for k in (0, 1)])
+
     grid = [dict(zip(names, point)) for point in itertools.product(*(p.grid for p in parameters))]
-    points = _scan(pair, grid, progress)
+    points = _scan(pair, prefetch, grid, getattr(render, "batch_size", 1), progress)
     interrupted = len(points) < len(grid)
     weights = noise_weights([pair(values) for values in points], mask, block)
 
@@ -157,12 +186,18 @@ def analysis_by_synthesis(render: Renderer, reference: np.ndarray, region: Regio
     estimate = {n: float(best[n]) for n in names}
     refined = None
     if method != "grid" and not interrupted and any(not p.discrete for p in parameters):
-        problem = _LeastSquares(pair, cached, reference, mask, exposure_mask, weights, block, seed)
         if progress:
-            print(f"refining ({method}, ≤ {max_refine_iterations} steps) …", file=sys.stderr, flush=True)
-        refined = refine(problem.residuals, parameters, estimate, max_iterations=max_refine_iterations,
-                         gradients=problem.gradients if method == "gradient" else None)
+            print(f"refining ({method}, {REFINE_REPLICATES} replicates of ≤ {max_refine_iterations} steps) …",
+                  file=sys.stderr, flush=True)
+        replicates = []
+        for k in range(REFINE_REPLICATES):
+            problem = _LeastSquares(pair, cached, reference, mask, exposure_mask, weights, block, seed + 2 * k)
+            replicates.append(refine(problem.residuals, parameters, estimate, max_iterations=max_refine_iterations,
+                                     gradients=problem.gradients if method == "gradient" else None,
+                                     prefetch=lambda points, base=seed + 2 * k: prefetch(points, (base,))))
+        refined = combine(replicates, parameters, estimate)
         estimate = refined.estimate
+    prefetch([estimate], [seed + 2 * k for k in range(NOISE_SEED_PAIRS)])
     error, noise = _error_and_noise_floor(evaluate, estimate, seed)
     warnings = []
     if refined is not None and error > best["cost"] + DIVERGED_NOISE_FLOORS * noise:
@@ -210,7 +245,7 @@ class _LeastSquares:
         return exposure_ratio(first, second, self.reference, self.exposure_mask) if self.exposure_mask is not None else 1.0
 
     def residuals(self, values: dict) -> tuple[np.ndarray, np.ndarray]:
-        first, second = self.pair(values)
+        first, second = self.pair(values, self.seed)
         scale = self._scale(first, second)
         return self._residual(first, scale).ravel(), self._residual(second, scale).ravel()
 
@@ -223,7 +258,7 @@ class _LeastSquares:
         d(s·rᵢ)/dθ = s·(drᵢ − rᵢ·Σₑdm/Σₑm): the exposure is re-matched at every θ, so the adjoint
         image also carries a constant over the exposure pixels.
         """
-        pair = self.pair(values)
+        pair = self.pair(values, self.seed)
         scale = self._scale(*pair)
         residuals = [self._residual(image, scale) for image in pair]
         total = 0.5 * (pair[0] + pair[1])[self.exposure_mask].sum() if self.exposure_mask is not None else None
@@ -237,19 +272,25 @@ class _LeastSquares:
         return result[0], result[1]
 
 
-def _scan(pair: Callable[[dict], tuple], points: list[dict], progress: bool) -> list[dict]:
-    """Render every grid point's pair (with a progress bar). The first Ctrl-C stops the scan after the
-    current point — the points done so far are returned, if there are two — and a second one aborts."""
+def _scan(pair: Callable[[dict], tuple], prefetch: Callable[[Sequence[dict]], None], points: list[dict], batch: int,
+          progress: bool) -> list[dict]:
+    """Render every grid point's pair, ``batch`` points at a time (with a progress bar). The first Ctrl-C
+    stops the scan after the current batch — the points done so far are returned, if there are two —
+    and a second one aborts."""
     from tqdm import tqdm
 
     from scatterlab.render.progressive import deferred_interrupt
 
     done = []
-    with deferred_interrupt() as stop, tqdm(points, desc="grid", unit="point", disable=not progress,
+    with deferred_interrupt() as stop, tqdm(total=len(points), desc="grid", unit="point", disable=not progress,
                                             file=sys.stderr) as bar:
-        for values in bar:
-            pair(values)
-            done.append(values)
+        for start in range(0, len(points), max(1, batch)):
+            chunk = points[start:start + max(1, batch)]
+            prefetch(chunk)
+            for values in chunk:
+                pair(values)
+                done.append(values)
+                bar.update(1)
             if stop.requested:
                 break
     if len(done) < 2 and len(done) < len(points):

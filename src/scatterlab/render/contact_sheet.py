@@ -65,7 +65,7 @@ def render_grid(description: LiquidGlassScene, columns: Axis, rows: Axis | None,
     labels = ([f"{c:g} {column.unit}".strip() for c in columns[1]],
               [f"{r:g} {row.unit}".strip() for r in row_values] if row else [""])
     title = f"{liquid.title.lower()}: {column.label}" + (f" × {row.label}" if row else "")
-    path = _save_sheet(images, labels, title, out, overwrite=overwrite)
+    path = save_sheet(images, labels, title, out, overwrite=overwrite)
     return path, summary
 
 
@@ -77,7 +77,7 @@ def _cell_bar(total: int, enabled: bool, name: str):
     return tqdm(total=total, unit="cell", desc=f"{name} grid", file=sys.stderr, dynamic_ncols=True)
 
 
-def _save_sheet(images: list[np.ndarray | None], labels: tuple[list[str], list[str]], title: str,
+def save_sheet(images: list[np.ndarray | None], labels: tuple[list[str], list[str]], title: str,
                 out: str | os.PathLike, *, overwrite: bool) -> Path:
     from scatterlab.plotting import pyplot, save_figure
 

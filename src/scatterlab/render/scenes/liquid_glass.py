@@ -472,10 +472,10 @@ def set_differentiable_medium(params, prefix: str, sigma_s, sigma_a) -> None:
     params[f"{prefix}.albedo.value.value"] = dr.select(sigma_t > 0, sigma_s / sigma_t, 0.0)
 
 
-def update_liquid(scene: Any, liquid: RGBOptics) -> None:
+def update_liquid(scene: Any, liquid: RGBOptics, *, eta_tolerance: float = ETA_TOLERANCE) -> None:
     """Change the liquid's optics in a loaded scene in place (any liquid: the medium is the same
     Mitsuba object): no rebuild, and no kernel recompilation unless the index of refraction moves
-    by more than ``ETA_TOLERANCE``."""
+    by more than ``eta_tolerance``."""
     from scatterlab.render.backend import mitsuba
 
     mi = mitsuba()
@@ -483,10 +483,50 @@ def update_liquid(scene: Any, liquid: RGBOptics) -> None:
     _set_medium(mi, params, LIQUID_MEDIUM, liquid.sigma_s_per_m, liquid.sigma_a_per_m)
     params[f"{LIQUID_MEDIUM}.phase_function.g"] = _opaque(mi, float(np.mean(liquid.g)))
     eta = float(np.mean(liquid.eta))
-    if abs(float(params["juice_air.bsdf.eta"]) - eta) > ETA_TOLERANCE:
+    if abs(float(params["juice_air.bsdf.eta"]) - eta) > eta_tolerance:
         params["glass_juice.bsdf.eta"] = float(params["glass_air.bsdf.eta"]) / eta
         params["juice_air.bsdf.eta"] = eta
     params.update()
+
+
+class LiquidScenes:
+    """Loaded glass scenes by structure (everything but the liquid's parameter values), each rendering a
+    function of its description alone — not of the descriptions rendered before.
+
+    A loaded scene keeps values from its loading (the medium's ``scale``; η while it moves less
+    than ``ETA_TOLERANCE``), so each structure is loaded with the liquid's *default* parameters
+    and every description updates it, η snapped to the loaded value within the tolerance and set
+    exactly otherwise. Sweeps on any number of workers and fits in or out of process therefore
+    give the same images for the same seeds.
+    """
+
+    def __init__(self) -> None:
+        self._scenes: dict[str, tuple[Any, float]] = {}
+
+    @property
+    def loaded(self) -> int:
+        return len(self._scenes)
+
+    def scene(self, description: LiquidGlassScene, *, width: int, height: int, integrator: str = DEFAULT_INTEGRATOR,
+              max_depth: int = 256, pixel_filter: str = "gaussian") -> Any:
+        """The loaded scene of the description's structure, its liquid set to the description's."""
+        import json
+
+        from scatterlab.render.scenes.description import to_dict
+
+        spec = description.liquid
+        canonical = replace(description, liquid=LiquidSpec(spec.model, (), spec.fill_height_m))
+        structure = json.dumps([to_dict(canonical), width, height, integrator, max_depth, pixel_filter], sort_keys=True)
+        if structure not in self._scenes:
+            loaded_eta = float(np.mean(scene_optics(canonical).liquid.eta))
+            self._scenes[structure] = (load_scene(canonical, width=width, height=height, integrator=integrator,
+                                                  max_depth=max_depth, pixel_filter=pixel_filter), loaded_eta)
+        scene, loaded_eta = self._scenes[structure]
+        liquid = scene_optics(description).liquid
+        eta = float(np.mean(liquid.eta))
+        snapped = loaded_eta if abs(eta - loaded_eta) <= ETA_TOLERANCE else eta
+        update_liquid(scene, replace(liquid, eta=np.full_like(liquid.eta, snapped)), eta_tolerance=0.0)
+        return scene
 
 
 GLASS_MEDIUM = "glass_air.interior_medium"

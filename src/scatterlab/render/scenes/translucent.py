@@ -42,6 +42,8 @@ from scatterlab.render.scenes.building import dielectric, environment_map, homog
 SHAPES = (*SOLIDS, "blob", "mesh")
 LIGHTS = ("directional", "point", "area", "environment")
 METHODS = ("reference", "maps", "volume")
+#: The methods a progressive renderer runs on the loaded scene (``maps`` has its own frame loop).
+PROGRESSIVE_METHODS = ("reference", "volume")
 #: Fields that only move the camera: changing them keeps the scattered-radiosity maps.
 CAMERA_FIELDS = ("camera_elevation_deg", "camera_azimuth_deg", "camera_distance", "fov_deg")
 #: Fields that only move or deform the object (its animation time).

@@ -1,0 +1,101 @@
+"""Render tasks on Ray actors: one long-lived :class:`SceneWorker` per actor (variant set once, scenes kept).
+
+Mitsuba objects neither pickle nor survive threads, so each actor builds its scenes from the
+tasks' plain descriptions (as Mitsuba's maintainers advise: one process per worker). The driver
+hands each idle actor one task at a time. A task whose actor dies (killed, out of memory, a lost
+node) goes back to the front of the queue for the next idle actor — usually another one; Ray
+restarts the dead actor — up to ``MAX_ATTEMPTS`` times. Ctrl-C stops scheduling and kills the
+actors; what was in flight is dropped, never stored half-done.
+"""
+
+from __future__ import annotations
+
+import collections
+import os
+from typing import Iterator, Sequence
+
+from scatterlab.distributed.tasks import RenderTask
+from scatterlab.errors import ScatterLabError
+from scatterlab.render.progressive import StopRequest
+
+#: Tries per task when actors die under it.
+MAX_ATTEMPTS = 3
+#: Restarts Ray grants each actor.
+MAX_RESTARTS = 4
+#: How often (s) the driver looks for Ctrl-C while it waits for results.
+POLL_S = 0.25
+
+
+class RayExecutor:
+    engine = "ray"
+
+    def __init__(self, *, workers: int | None = None, address: str | None = None, variant: str | None = None,
+                 threads: int | None = None, gpus_per_worker: float | None = None) -> None:
+        import ray
+
+        from scatterlab.distributed.worker import SceneWorker
+        from scatterlab.render.backend import choose_variant
+
+        self.ray = ray
+        variant = choose_variant(variant)  # the driver's choice travels to every worker
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+        cores = os.cpu_count() or 1
+        joining = address is not None
+        if not ray.is_initialized():
+            options = dict(include_dashboard=False, log_to_driver=False, logging_level="ERROR",
+                           runtime_env={"env_vars": _forwarded_environment()})
+            try:
+                ray.init(address=address, **options) if joining else ray.init(num_cpus=workers or cores, **options)
+            except (ConnectionError, RuntimeError, ValueError) as exc:
+                raise ScatterLabError(f"cannot {'join the Ray cluster at ' + address if joining else 'start Ray'}: "
+                                      f"{exc}") from None
+        cluster_cpus = int(ray.cluster_resources().get("CPU", cores))
+        self.workers = workers or max(1, cluster_cpus)
+        if threads is None and not joining:
+            threads = max(1, cores // self.workers)  # share this machine's cores instead of oversubscribing them
+        gpus = gpus_per_worker if gpus_per_worker is not None else (1 if variant.startswith("cuda") else 0)
+        actor = ray.remote(SceneWorker).options(max_restarts=MAX_RESTARTS, max_task_retries=0, num_cpus=1,
+                                                num_gpus=gpus)
+        self.actors = [actor.remote(variant, threads) for _ in range(self.workers)]
+        self.retried = 0  # tasks handed out again after their worker died
+
+    def results(self, tasks: Sequence[RenderTask], stop: StopRequest) -> Iterator[tuple[RenderTask, dict | Exception]]:
+        ray = self.ray
+        pending = collections.deque(tasks)
+        attempts: collections.Counter = collections.Counter()
+        idle = list(self.actors)
+        running: dict = {}
+        while (pending or running) and not stop.requested:
+            while idle and pending:
+                worker, task = idle.pop(), pending.popleft()
+                running[worker.run.remote(task.to_json())] = (task, worker)
+            done, _ = ray.wait(list(running), num_returns=1, timeout=POLL_S)
+            for ref in done:
+                task, worker = running.pop(ref)
+                idle.append(worker)
+                try:
+                    yield task, ray.get(ref)
+                except ray.exceptions.RayActorError as exc:  # the worker died under the task
+                    attempts[task.key] += 1
+                    if attempts[task.key] < MAX_ATTEMPTS:
+                        pending.appendleft(task)
+                        self.retried += 1
+                    else:
+                        yield task, ScatterLabError(f"{task.label}: its worker died {MAX_ATTEMPTS} times ({exc})")
+                except ray.exceptions.RayTaskError as exc:
+                    yield task, exc.cause if isinstance(exc.cause, Exception) else exc
+        if stop.requested:
+            self.close()
+
+    def close(self) -> None:
+        for actor in self.actors:
+            self.ray.kill(actor)
+        self.actors = []
+
+
+def _forwarded_environment() -> dict[str, str]:
+    """What a worker needs of the driver's environment (the libLLVM Dr.Jit must load)."""
+    from scatterlab.render.llvm import find_libllvm
+
+    path = os.environ.get("DRJIT_LIBLLVM_PATH") or find_libllvm()
+    return {"DRJIT_LIBLLVM_PATH": str(path)} if path else {}

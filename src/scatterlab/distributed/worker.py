@@ -1,0 +1,96 @@
+"""A long-lived scene worker: sets the Mitsuba variant once, keeps each loaded scene, and between tasks
+only updates the media that changed — so its kernels compile once per scene structure.
+
+The same class runs in-process (the serial executor) and as a Ray actor; it holds no Ray code.
+An image must not depend on which tasks a worker ran before — whatever the worker count, the
+same seeds give the same images — which :class:`~scatterlab.render.scenes.liquid_glass.LiquidScenes`
+guarantees.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+from typing import Any
+
+from scatterlab.distributed.tasks import RenderTask
+from scatterlab.render.scenes.liquid_glass import LiquidScenes
+
+
+class SceneWorker:
+    """Renders :class:`RenderTask` s. ``threads`` caps Dr.Jit's CPU threads (None: all cores)."""
+
+    def __init__(self, variant: str | None = None, threads: int | None = None, *, count_kernels: bool = False) -> None:
+        import drjit as dr
+
+        from scatterlab.render.backend import mitsuba
+
+        self.mi = mitsuba(variant)
+        if threads is not None:
+            dr.set_thread_count(int(threads))
+        self._scenes = LiquidScenes()
+        self._others: dict[str, Any] = {}
+        self.count_kernels = count_kernels  # Dr.Jit's kernel history (for benchmarks: it keeps every kernel's IR)
+        self._kernels: set = set()
+        dr.set_flag(dr.JitFlag.KernelHistory, count_kernels)
+
+    @property
+    def scenes_loaded(self) -> int:
+        return self._scenes.loaded + len(self._others)
+
+    def identity(self) -> dict:
+        """Where this worker runs (for the manifest, and for tests that kill it)."""
+        return {"worker": f"{socket.gethostname()}:{os.getpid()}", "pid": os.getpid(),
+                "variant": self.mi.variant(), "scenes_loaded": self.scenes_loaded}
+
+    def run(self, task: RenderTask | dict) -> dict:
+        """Render the task; returns the image (float32, H×W×3) and how it went."""
+        from scatterlab.render.progressive import ProgressiveRenderer
+
+        task = RenderTask.from_json(task) if isinstance(task, dict) else task
+        start = time.perf_counter()
+        scene = self._scene(task)
+        result = ProgressiveRenderer(scene, spp_per_pass=task.spp_per_pass, seed=task.seed).run(spp=task.spp,
+                                                                                               progress=False)
+        out = {"key": task.key, "image": result.image, "spp": result.spp, "seconds": time.perf_counter() - start,
+               **self.identity()}
+        if self.count_kernels:
+            out["kernels_built"] = self._new_kernels()
+        return out
+
+    def _new_kernels(self) -> int:
+        """Distinct generated kernels (not memsets or reductions) this worker launched for the first time."""
+        import drjit as dr
+
+        hashes = {k["hash"] for k in dr.kernel_history() if k.get("type") == dr.KernelType.JIT}
+        new = hashes - self._kernels
+        self._kernels |= hashes
+        return len(new)
+
+    def _scene(self, task: RenderTask) -> Any:
+        """The task's loaded scene. Liquids: one per structure, updated in place; the other kinds: one
+        per description (loading is cheap next to their renders, and the kernels stay cached)."""
+        description = task.description()
+        if task.kind == "liquid":
+            return self._scenes.scene(description, width=task.width, height=task.height, **task.options)
+        key = task.key
+        if key not in self._others:
+            if len(self._others) >= KEPT_SCENES:
+                self._others.pop(next(iter(self._others)))
+            self._others[key] = _load(task, description)
+        return self._others[key]
+
+
+#: Scenes of the non-liquid kinds a worker keeps (each holds its meshes and textures).
+KEPT_SCENES = 4
+
+
+def _load(task: RenderTask, description: Any) -> Any:
+    if task.kind == "translucent":
+        from scatterlab.render.scenes.translucent import load_scene
+
+        return load_scene(description, width=task.width, height=task.height, **task.options)
+    from scatterlab.render.scenes.brdf_sphere import load_scene
+
+    return load_scene(description, task.width, task.height)
