@@ -85,6 +85,8 @@ def test_executor_choices_are_checked():
         make_executor("serial", workers=2)
     with pytest.raises(ScatterLabError, match="unknown executor"):
         make_executor("dask")
+    with pytest.raises(ScatterLabError, match="≥ 2"):  # a one-thread Dr.Jit pool hangs loading an envmap
+        make_executor("serial", threads=1)
 
 
 def test_the_cli_rejects_bad_sweeps_with_one_line(cli, tmp_path):
@@ -219,3 +221,23 @@ def test_the_contact_sheet_renders_on_workers(cli, tmp_path):
     assert (tmp_path / "sheet.png").is_file() and len(cells) == 4 and all(c["spp"] == 4 for c in cells)
     code, _, err = cli("render", "juice-grid", "--executor", "ray", "--time-limit", "5", "--out", str(tmp_path / "b.png"))
     assert code == 2 and "--time-limit" in err
+
+
+@pytest.mark.slow
+def test_an_environment_lit_sweep_finishes_on_workers_that_share_two_cores(tmp_path):
+    # Two local workers on two cores would get one Dr.Jit thread each, and with one thread Mitsuba
+    # hangs loading an environment map: workers keep at least two.
+    from dataclasses import replace
+
+    from scatterlab.render.io import write_exr
+    from scatterlab.render.scenes.liquid_glass import EnvironmentSpec
+
+    write_exr(tmp_path / "sky.exr", np.full((16, 32, 3), 0.5, np.float32))
+    lit = replace(LiquidGlassScene(), environment=EnvironmentSpec(file=str(tmp_path / "sky.exr")))
+    tasks = sweep_tasks(lit, [("concentration_g_per_l", "concentration", [0.5, 1.0])], width=24, height=18, spp=4)
+    executor = make_executor("ray", workers=2)
+    try:
+        summary = run_sweep(tasks, ResultStore(tmp_path / "store"), executor, progress=False)
+    finally:
+        executor.close()
+    assert (summary["rendered"], summary["failed"]) == (2, 0)

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from scatterlab.cli._arguments import positive_int
+from scatterlab.cli._arguments import integer, positive_int
 from scatterlab.distributed.executors import EXECUTORS
+from scatterlab.distributed.worker import MIN_THREADS
 
 
 def add_executor_flags(parser: argparse.ArgumentParser, *, default: str) -> None:
@@ -15,7 +16,7 @@ def add_executor_flags(parser: argparse.ArgumentParser, *, default: str) -> None
                         help="Ray workers (default: the machine's cores, or the cluster's CPUs)")
     parser.add_argument("--address", metavar="HOST:PORT|auto",
                         help="join this Ray cluster (default: RAY_ADDRESS, else start a local one)")
-    parser.add_argument("--threads-per-worker", type=positive_int, default=None, metavar="N",
+    parser.add_argument("--threads-per-worker", type=integer(MIN_THREADS), default=None, metavar="N",
                         help="Dr.Jit threads per worker (default: local workers share the cores, a joined "
                              "cluster's use all of theirs); images do not depend on it")
 

@@ -14,6 +14,7 @@ import os
 from typing import Iterator, Protocol, Sequence
 
 from scatterlab.distributed.tasks import RenderTask
+from scatterlab.distributed.worker import MIN_THREADS
 from scatterlab.errors import ScatterLabError
 
 #: Executor names for the CLI's ``--executor``.
@@ -73,8 +74,9 @@ def make_executor(name: str = "ray", *, workers: int | None = None, address: str
     """``serial``, or ``ray``: a local cluster of ``workers`` (default: the cores) unless ``address`` or
     ``RAY_ADDRESS`` names one to join; ``threads`` Dr.Jit threads per worker (default: the serial
     worker and a joined cluster's use all their machine's cores, local Ray workers share them)."""
-    if threads is not None and threads < 1:
-        raise ScatterLabError(f"threads per worker must be ≥ 1, got {threads}")
+    if threads is not None and threads < MIN_THREADS:
+        raise ScatterLabError(f"threads per worker must be ≥ {MIN_THREADS} (Dr.Jit's one-thread pool hangs loading "
+                              f"an environment map), got {threads}")
     if name == "serial":
         if address or (workers not in (None, 1)):
             raise ScatterLabError("--workers and --address need --executor ray")

@@ -15,6 +15,7 @@ import os
 from typing import Iterator, Sequence
 
 from scatterlab.distributed.tasks import RenderTask
+from scatterlab.distributed.worker import MIN_THREADS
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.progressive import StopRequest
 
@@ -52,7 +53,7 @@ class RayExecutor:
         cluster_cpus = int(ray.cluster_resources().get("CPU", cores))
         self.workers = workers or max(1, cluster_cpus)
         if threads is None and not joining:
-            threads = max(1, cores // self.workers)  # share this machine's cores instead of oversubscribing them
+            threads = max(MIN_THREADS, cores // self.workers)  # share this machine's cores, not oversubscribe them
         gpus = gpus_per_worker if gpus_per_worker is not None else (1 if variant.startswith("cuda") else 0)
         actor = ray.remote(SceneWorker).options(max_restarts=MAX_RESTARTS, max_task_retries=0, num_cpus=1,
                                                 num_gpus=gpus)

@@ -18,6 +18,11 @@ from scatterlab.distributed.tasks import RenderTask
 from scatterlab.render.scenes.liquid_glass import LiquidScenes
 
 
+#: Fewest Dr.Jit threads a worker may be given: with a one-thread pool, Mitsuba 3.9 / Dr.Jit 1.5 hang
+#: loading an environment map (measured: ``dr.set_thread_count(1)``, then an ``envmap`` never returns).
+MIN_THREADS = 2
+
+
 class SceneWorker:
     """Renders :class:`RenderTask` s. ``threads`` caps Dr.Jit's CPU threads (None: all cores)."""
 
@@ -28,7 +33,7 @@ class SceneWorker:
 
         self.mi = mitsuba(variant)
         if threads is not None:
-            dr.set_thread_count(int(threads))
+            dr.set_thread_count(max(MIN_THREADS, int(threads)))
         self._scenes = LiquidScenes()
         self._others: dict[str, Any] = {}
         self.count_kernels = count_kernels  # Dr.Jit's kernel history (for benchmarks: it keeps every kernel's IR)
