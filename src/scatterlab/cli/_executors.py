@@ -21,6 +21,12 @@ def add_executor_flags(parser: argparse.ArgumentParser, *, default: str) -> None
                              "cluster's use all of theirs); images do not depend on it")
 
 
+def on_workers(args: argparse.Namespace) -> bool:
+    """Whether a command that also runs in-process (fit, render grid) should use an executor: with
+    ``--executor ray``, or with Ray-only flags (which :func:`executor_from` then refuses for serial)."""
+    return args.executor != "serial" or bool(args.workers or args.address)
+
+
 def executor_from(args: argparse.Namespace, variant: str | None = None):
     """The executor the flags ask for."""
     from scatterlab.distributed import make_executor

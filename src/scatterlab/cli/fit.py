@@ -8,7 +8,7 @@ import json
 import sys
 
 from scatterlab.cli._arguments import add_image_flags, image_encoding, integer, region_from
-from scatterlab.cli._executors import add_executor_flags, executor_from
+from scatterlab.cli._executors import add_executor_flags, executor_from, on_workers
 from scatterlab.cli._liquids import add_recipe_command, for_each_liquid
 from scatterlab.fit.synthesis import METHODS
 
@@ -82,7 +82,7 @@ def run_fit(args: argparse.Namespace) -> int:
     parameters = [names[p] for p in requested]
     options = dict(description=description, parameters=parameters, method=args.method, width=args.width,
                    spp=args.spp, seed=args.seed, progress=not args.json)
-    if args.executor == "serial" and not (args.workers or args.address):
+    if not on_workers(args):
         result = fit_liquid(photo, region, **options)
     else:
         from scatterlab.distributed.fit import fit_liquid_on

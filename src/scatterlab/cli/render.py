@@ -8,7 +8,7 @@ import json
 import sys
 
 from scatterlab.cli._arguments import integer, number, number_list, positive_int
-from scatterlab.cli._executors import add_executor_flags
+from scatterlab.cli._executors import add_executor_flags, on_workers
 from scatterlab.cli._liquids import (add_parameter_flags, add_recipe_command, add_set_flag, for_each_liquid,
                                      given_values, vary)
 from scatterlab.render.backend import VARIANTS
@@ -159,13 +159,14 @@ def _grid(args: argparse.Namespace, description, columns, rows) -> int:
     if not args.out.lower().endswith(".png"):
         raise ScatterLabError(f"the contact sheet is a PNG; --out must end in .png, got {args.out!r}")
     check_writable(args.out, overwrite=args.overwrite)
-    if args.executor != "serial" or args.workers or args.address:
+    if on_workers(args):
         path, cells = _grid_on_workers(args, description, columns, rows)
     else:
         path, cells = render_grid(description, columns, rows, args.out, width=args.width, height=args.height,
-                              spp=args.spp, time_limit_s=args.time_limit, spp_per_pass=args.spp_per_pass,
-                              seed=args.seed, integrator=args.integrator, max_depth=_max_depth(args, description),
-                                  variant=args.variant, progress=not args.quiet, overwrite=args.overwrite)
+                                  spp=args.spp, time_limit_s=args.time_limit, spp_per_pass=args.spp_per_pass,
+                                  seed=args.seed, integrator=args.integrator,
+                                  max_depth=_max_depth(args, description), variant=args.variant,
+                                  progress=not args.quiet, overwrite=args.overwrite)
     print(f"wrote {path} ({len(cells)} cells)", file=sys.stderr)
     if args.json:
         json.dump({"file": str(path), "cells": cells}, sys.stdout)
@@ -179,7 +180,7 @@ def _grid_on_workers(args: argparse.Namespace, description, columns, rows):
 
     from scatterlab.cli._executors import executor_from
     from scatterlab.distributed import ResultStore, sweep_tasks
-    from scatterlab.distributed.sweep import run_sweep, write_sheet
+    from scatterlab.distributed.sweep import run_sweep
     from scatterlab.errors import ScatterLabError
 
     if args.time_limit is not None:
@@ -193,10 +194,9 @@ def _grid_on_workers(args: argparse.Namespace, description, columns, rows):
     try:
         with tempfile.TemporaryDirectory() as folder:
             store = ResultStore(folder)
-            summary = run_sweep(tasks, store, executor, title=f"{liquid.title.lower()} grid", progress=not args.quiet)
-            done = {task.key: store.entry(task) for task in tasks}
-            path = write_sheet(tasks, store, done, f"{liquid.title.lower()} grid", args.out, overwrite=args.overwrite)
+            summary = run_sweep(tasks, store, executor, title=f"{liquid.title.lower()} grid", progress=not args.quiet,
+                                sheet=args.out, overwrite_sheet=args.overwrite)
     finally:
         executor.close()
-    return path, [{**r["parameters"], "spp": r["spp"], "seconds": r["seconds"], "worker": r["worker"]}
+    return summary["sheet"], [{**r["parameters"], "spp": r["spp"], "seconds": r["seconds"], "worker": r["worker"]}
                   for r in summary["results"]]

@@ -16,13 +16,10 @@ from typing import Iterator, Protocol, Sequence
 from scatterlab.distributed.tasks import RenderTask
 from scatterlab.distributed.worker import MIN_THREADS
 from scatterlab.errors import ScatterLabError
+from scatterlab.render.progressive import StopRequest
 
 #: Executor names for the CLI's ``--executor``.
 EXECUTORS = ("ray", "serial")
-
-
-class Stop(Protocol):
-    requested: bool
 
 
 class Executor(Protocol):
@@ -30,7 +27,8 @@ class Executor(Protocol):
     workers: int
     retried: int
 
-    def results(self, tasks: Sequence[RenderTask], stop: Stop) -> Iterator[tuple[RenderTask, dict | Exception]]: ...
+    def results(self, tasks: Sequence[RenderTask],
+                stop: StopRequest) -> Iterator[tuple[RenderTask, dict | Exception]]: ...
 
     def close(self) -> None: ...
 
@@ -47,7 +45,7 @@ class SerialExecutor:
 
         self.worker = SceneWorker(variant, threads)
 
-    def results(self, tasks: Sequence[RenderTask], stop: Stop) -> Iterator[tuple[RenderTask, dict | Exception]]:
+    def results(self, tasks: Sequence[RenderTask], stop: StopRequest) -> Iterator[tuple[RenderTask, dict | Exception]]:
         for task in tasks:
             if stop.requested:
                 return

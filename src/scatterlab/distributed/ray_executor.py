@@ -75,16 +75,17 @@ class RayExecutor:
                 task, worker = running.pop(ref)
                 idle.append(worker)
                 try:
-                    yield task, ray.get(ref)
+                    result = ray.get(ref)
                 except ray.exceptions.RayActorError as exc:  # the worker died under the task
                     attempts[task.key] += 1
                     if attempts[task.key] < MAX_ATTEMPTS:
                         pending.appendleft(task)
                         self.retried += 1
-                    else:
-                        yield task, ScatterLabError(f"{task.label}: its worker died {MAX_ATTEMPTS} times ({exc})")
+                        continue
+                    result = ScatterLabError(f"{task.label}: its worker died {MAX_ATTEMPTS} times ({exc})")
                 except ray.exceptions.RayTaskError as exc:
-                    yield task, exc.cause if isinstance(exc.cause, Exception) else exc
+                    result = exc.cause if isinstance(exc.cause, Exception) else exc
+                yield task, result
         if stop.requested:
             self.close()
 
@@ -95,8 +96,7 @@ class RayExecutor:
 
 
 def _forwarded_environment() -> dict[str, str]:
-    """What a worker needs of the driver's environment (the libLLVM Dr.Jit must load)."""
-    from scatterlab.render.llvm import find_libllvm
-
-    path = os.environ.get("DRJIT_LIBLLVM_PATH") or find_libllvm()
-    return {"DRJIT_LIBLLVM_PATH": str(path)} if path else {}
+    """What a worker needs of the driver's environment: the libLLVM Dr.Jit must load (set by
+    :func:`~scatterlab.render.backend.choose_variant`, which runs first)."""
+    path = os.environ.get("DRJIT_LIBLLVM_PATH")
+    return {"DRJIT_LIBLLVM_PATH": path} if path else {}

@@ -16,8 +16,9 @@ SUMMARY = "summary.json"
 
 
 def run_sweep(tasks: Sequence[RenderTask], store: ResultStore, executor: Executor, *, title: str = "",
-              progress: bool = True) -> dict:
+              progress: bool = True, sheet=None, overwrite_sheet: bool = True) -> dict:
     """Render the tasks missing from ``store``; returns the summary (also written to ``summary.json``).
+    The contact sheet goes to ``sheet`` (default: the store's ``sheet.png``).
 
     The first Ctrl-C stops scheduling and keeps every finished result (``interrupted`` in the
     summary; the same command resumes); a second one aborts at once.
@@ -51,8 +52,8 @@ def run_sweep(tasks: Sequence[RenderTask], store: ResultStore, executor: Executo
                             "png": str(store.folder / e["png"]), "spp": e["spp"], "seed": e["seed"],
                             "seconds": e["seconds"], "worker": e["worker"]} for e in results],
                "failures": failures}
-    sheet = write_sheet(tasks, store, done, title, store.folder / SHEET)
-    summary["sheet"] = str(sheet) if sheet else None
+    written = write_sheet(tasks, store, done, title, sheet or store.folder / SHEET, overwrite=overwrite_sheet)
+    summary["sheet"] = str(written) if written else None
     from scatterlab.files import write_json
 
     write_json(store.folder / SUMMARY, summary, overwrite=True)

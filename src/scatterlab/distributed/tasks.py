@@ -81,6 +81,12 @@ class RenderTask:
         return from_dict(getattr(module, DESCRIPTIONS[self.kind]), self.scene)
 
 
+def _cells(axes: Sequence[Sequence[Any]]):
+    """Every combination of the axes' values, the first axis varying fastest (a contact sheet's row order)."""
+    for values in itertools.product(*reversed(axes)):
+        yield tuple(reversed(values))
+
+
 def shown(value: Any) -> str:
     """A parameter value for labels: numbers in short form, files by their name without the folder."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -103,8 +109,7 @@ def sweep_tasks(description: Any, axes: Sequence[tuple[str, str, Sequence[float]
     if len(set(keys)) != len(keys):
         raise ScatterLabError("vary each parameter once")
     tasks = []
-    for values in itertools.product(*(a[2] for a in reversed(axes))):
-        values = tuple(reversed(values))
+    for values in _cells([a[2] for a in axes]):
         cell = description.with_liquid(**dict(zip(keys, values)))
         scene_optics(cell)
         options = {"integrator": integrator, "max_depth": max_depth, "pixel_filter": pixel_filter}
@@ -128,8 +133,7 @@ def field_tasks(kind: str, description: Any, axes: Sequence[tuple[str, Sequence[
     if len({a[0] for a in axes}) != len(axes):
         raise ScatterLabError("vary each field once")
     tasks = []
-    for values in itertools.product(*(a[1] for a in reversed(axes))):
-        values = tuple(reversed(values))
+    for values in _cells([a[1] for a in axes]):
         changes = dict(zip((a[0] for a in axes), values))
         cell = dataclasses.replace(description, **changes)
         tasks.append(RenderTask(kind, to_dict(cell), width, height, spp, seed, spp_per_pass, dict(options or {}),

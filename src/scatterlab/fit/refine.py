@@ -110,9 +110,9 @@ def refine(residuals: Residuals, parameters: Sequence, start: dict, *, gradients
     fixed = unit_jacobians(u) if gradients is not None else None
     gradient_noise = np.zeros((len(free), len(free)))
     for iteration in range(1, max_iterations + 1):
+        j1, j2 = fixed or unit_jacobians(u)  # first: its prefetch renders u with the difference points
         first, second = residuals(values_at(u))
         r = 0.5 * (first + second)
-        j1, j2 = fixed or unit_jacobians(u)
         J = 0.5 * (j1 + j2)
         A = 0.5 * (j1.T @ j2 + j2.T @ j1)
         if np.any(np.linalg.eigvalsh(A) <= 0):  # the rendering's change is below its noise: no information
@@ -147,8 +147,8 @@ def combine(replicates: Sequence[Refinement], parameters: Sequence, start: dict)
 
     The sandwich holds the photograph's noise, which all replicates share (so it is not divided by
     R), and part of the renders'; S/R measures the render noise of the mean directly, the
-    Jacobian's included. Counting the renders' share twice makes the interval conservative, by
-    ≈ 1.2–1.4× in σ where the sandwich alone was 1.5–2× short (benchmarks/fit_coverage.py).
+    Jacobian's included. Counting the renders' share twice is meant to err wide; measured on the
+    juice (benchmarks/fit_coverage.py) the pooled rms z was 1.20 against the sandwich's 1.66.
     """
     if len(replicates) == 1:
         return replicates[0]
