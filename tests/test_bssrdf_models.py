@@ -86,6 +86,16 @@ def test_point_source_dipoles_integrate_to_their_closed_form_reflectance(model, 
     assert numeric == pytest.approx(analytic_diffuse_reflectance(model, m), rel=1e-5)
 
 
+@pytest.mark.parametrize("model", ["directional", "pbd"])
+def test_the_radial_normal_incidence_rule_agrees_with_adaptive_quadrature_over_rings(model):
+    """R_d at normal incidence by the trapezoidal rule in ln r on one ray (fast, what the inversion tables
+    use) against adaptive quadrature over rings (at 10⁻⁹ °, which takes the general path)."""
+    m = Medium(np.array([300.0, 990.0]), np.array([700.0, 10.0]), np.array([0.0, 0.5]), 1.4)
+    fast = total_diffuse_reflectance(model, m)
+    rings = total_diffuse_reflectance(model, m, incidence_deg=1e-9)
+    assert fast == pytest.approx(rings, rel=1e-6)
+
+
 def test_standard_dipole_matches_jensens_published_total_reflectance():
     # Jensen et al. 2001, Eq. 5 integrated: R_d = α′/2 (1 + e^{−4/3 A √(3(1−α′))}) e^{−√(3(1−α′))}
     for albedo in (0.5, 0.9, 0.99):

@@ -30,7 +30,8 @@ def test_every_example_loads_and_renders_in_plain_mitsuba(tmp_path):
 import numpy as np, mitsuba as mi
 mi.set_variant("llvm_ad_rgb")
 import scatterlab.mitsuba
-for name, extra in (("translucent_marble", {{}}), ("merl_sphere", {{"filename": {str(table)!r}}}), ("juice_block", {{}})):
+for name, extra in (("translucent_marble", {{}}), ("merl_sphere", {{"filename": {str(table)!r}}}), ("juice_block", {{}}),
+                    ("textured_jade", {{}})):
     image = np.asarray(mi.render(mi.load_file(f"examples/{{name}}.xml", spp="8", width="48", height="36", **extra)))
     left = image[12:24, 8:20].mean(axis=(0, 1))
     print(name, bool(np.all(np.isfinite(image))), float(image.mean()), float(left[0] / max(left[2], 1e-6)))
@@ -38,7 +39,7 @@ for name, extra in (("translucent_marble", {{}}), ("merl_sphere", {{"filename": 
     result = _run(code)
     assert result.returncode == 0, result.stderr
     rows = {line.split()[0]: line.split()[1:] for line in result.stdout.splitlines()}
-    assert set(rows) == {"translucent_marble", "merl_sphere", "juice_block"}
+    assert set(rows) == {"translucent_marble", "merl_sphere", "juice_block", "textured_jade"}
     for name, (finite, mean, _) in rows.items():
         assert finite == "True" and float(mean) > 0.01, (name, mean)
     assert float(rows["merl_sphere"][2]) > 2.0  # the left sphere is the red MERL table

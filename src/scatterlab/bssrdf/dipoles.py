@@ -54,9 +54,9 @@ def standard_dipole_parameters(m: Medium) -> SimpleNamespace:
 def better_dipole_parameters(m: Medium) -> SimpleNamespace:
     """d'Eon 2012: Grosjean's D = (2σa + σs′)/(3σt′²), z_v = z_r + 4AD, moment-based A."""
     sigma_tr_p = m.reduced_sigma_t
-    D = (2.0 * np.asarray(m.sigma_a) + m.reduced_sigma_s) / (3.0 * sigma_tr_p * sigma_tr_p)
+    D = (2.0 * m.sigma_a + m.reduced_sigma_s) / (3.0 * sigma_tr_p * sigma_tr_p)
     z_r = 1.0 / sigma_tr_p
-    return SimpleNamespace(channels=m.channels, alpha_p=m.reduced_albedo, D=D, sigma_tr=np.sqrt(np.asarray(m.sigma_a) / D),
+    return SimpleNamespace(channels=m.channels, alpha_p=m.reduced_albedo, D=D, sigma_tr=m.sqrt(m.sigma_a / D),
                            z_r=z_r, z_v=z_r + 4.0 * boundary_a(m.eta) * D, c_phi=c_phi(m.eta), c_e=c_e(m.eta),
                            norm=1.0 / (4.0 * c_phi(1.0 / m.eta)))
 
@@ -79,8 +79,8 @@ def better_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUMPY
 def directional_dipole_parameters(m: Medium) -> SimpleNamespace:
     D = m.diffusion_coefficient
     return SimpleNamespace(
-        channels=m.channels, eta=m.eta, D=D, sigma_tr=np.sqrt(np.asarray(m.sigma_a) / D),
-        d_e=DE_FACTOR * D / np.sqrt(m.reduced_albedo), A=boundary_a(m.eta),
+        channels=m.channels, eta=m.eta, D=D, sigma_tr=m.sqrt(m.sigma_a / D),
+        d_e=DE_FACTOR * D / m.sqrt(m.reduced_albedo), A=boundary_a(m.eta),
         c_phi=c_phi(m.eta), c_e=c_e(m.eta), norm=1.0 / (4.0 * c_phi(1.0 / m.eta) * 4.0 * np.pi * np.pi),
         real_cap=1.0 / (3.0 * m.sigma_t) ** 2,
     )

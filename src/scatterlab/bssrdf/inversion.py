@@ -25,6 +25,8 @@ from scatterlab.errors import ScatterLabError
 
 #: Table nodes: α′ = 1 − u² for u uniform in [U_MIN, U_MAX] (dense where R_d climbs steeply near α′ = 1).
 NODES, U_MIN, U_MAX = 96, 3e-3, 1.0 - 5e-4
+#: Nodes of the render kernels' table, uniform in R_d, interpolated linearly (round trip within 10⁻⁴, tested).
+KERNEL_NODES = 2048
 
 
 def reflectance_of_albedo(model: str, alpha_prime: np.ndarray, eta: float) -> np.ndarray:
@@ -62,6 +64,21 @@ def reduced_albedo(reflectance: np.ndarray, model: str, eta: float) -> np.ndarra
     return 1.0 - u**2
 
 
+def kernel_table(model: str, eta: float, nodes: int = KERNEL_NODES) -> tuple[float, float, np.ndarray]:
+    """(R_d at the first node, R_d at the last, u = √(1 − α′) on ``nodes`` values of R_d uniform between them):
+    the inversion as a table a render kernel interpolates linearly per texel."""
+    _, rd = reflectance_table(model, float(eta))
+    grid = np.linspace(rd[0], rd[-1], int(nodes))
+    return float(rd[0]), float(rd[-1]), np.sqrt(1.0 - reduced_albedo(grid, model, eta))
+
+
+def artist_coefficients(alpha_prime, mean_free_path_m, g, sqrt=np.sqrt) -> tuple:
+    """(σs, σa) of reduced albedo α′, diffuse mean free path ℓ_d = 1/σ_tr and asymmetry g (Jensen & Buhler
+    2002 §4: σ_tr = √(3σa σt′) gives σt′ = 1/(ℓ_d √(3(1 − α′)))); any array type with its ``sqrt``."""
+    reduced_t = 1.0 / (mean_free_path_m * sqrt(3.0 * (1.0 - alpha_prime)))
+    return alpha_prime * reduced_t / (1.0 - g), (1.0 - alpha_prime) * reduced_t
+
+
 def artist_medium(albedo: np.ndarray, mean_free_path_m: np.ndarray, *, model: str = "directional", eta: float = 1.3,
                   g: np.ndarray | float = 0.0) -> Medium:
     """The medium whose ``model`` R_d is ``albedo`` and whose diffuse mean free path 1/σ_tr is ``mean_free_path_m``
@@ -73,6 +90,5 @@ def artist_medium(albedo: np.ndarray, mean_free_path_m: np.ndarray, *, model: st
         raise ScatterLabError(f"the mean free path must be > 0 m, got {np.asarray(mean_free_path_m).tolist()}")
     if np.any(np.abs(g) >= 1):
         raise ScatterLabError(f"g must lie in (−1, 1), got {g.tolist()}")
-    alpha = reduced_albedo(albedo, model, eta)
-    reduced_t = 1.0 / (path * np.sqrt(3.0 * (1.0 - alpha)))
-    return Medium(sigma_s=alpha * reduced_t / (1.0 - g), sigma_a=(1.0 - alpha) * reduced_t, g=np.array(g), eta=float(eta))
+    sigma_s, sigma_a = artist_coefficients(reduced_albedo(albedo, model, eta), path, g)
+    return Medium(sigma_s=sigma_s, sigma_a=sigma_a, g=np.array(g), eta=float(eta))

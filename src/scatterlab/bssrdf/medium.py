@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -10,8 +11,56 @@ from scatterlab._validate import finite_in_range
 from scatterlab.errors import ScatterLabError
 
 
+class DerivedCoefficients:
+    """The quantities the dipoles derive from σs, σa and g, written once for any array type: numpy here,
+    Dr.Jit per lane on the render side (:class:`scatterlab.render.sss.coefficients.Lanes`), which
+    overrides :meth:`sqrt`."""
+
+    sigma_s: Any
+    sigma_a: Any
+    g: Any
+
+    @staticmethod
+    def sqrt(x):
+        """√x in this medium's array type."""
+        return np.sqrt(x)
+
+    @property
+    def sigma_t(self):
+        return self.sigma_s + self.sigma_a
+
+    @property
+    def reduced_sigma_s(self):
+        """σs′ = (1 − g)σs."""
+        return (1.0 - self.g) * self.sigma_s
+
+    @property
+    def reduced_sigma_t(self):
+        """σt′ = σs′ + σa."""
+        return self.reduced_sigma_s + self.sigma_a
+
+    @property
+    def reduced_albedo(self):
+        """α′ = σs′/σt′."""
+        return self.reduced_sigma_s / self.reduced_sigma_t
+
+    @property
+    def albedo(self):
+        return self.sigma_s / self.sigma_t
+
+    @property
+    def diffusion_coefficient(self):
+        """D = 1/(3σt′) (classical diffusion)."""
+        return 1.0 / (3.0 * self.reduced_sigma_t)
+
+    @property
+    def sigma_tr(self):
+        """Effective transport coefficient σtr = √(3σa σt′) = √(σa/D)."""
+        return self.sqrt(3.0 * self.sigma_a * self.reduced_sigma_t)
+
+
 @dataclass(frozen=True)
-class Medium:
+class Medium(DerivedCoefficients):
     """σs, σa in m⁻¹, asymmetry g and relative index η = n_inside / n_outside.
 
     σs, σa and g may be floats or arrays of colour channels (same length); η is one
@@ -45,39 +94,6 @@ class Medium:
     def channels(self) -> int:
         """Number of colour channels (0 for a scalar medium)."""
         return int(np.size(self.sigma_s)) if np.ndim(self.sigma_s) else 0
-
-    @property
-    def sigma_t(self):
-        return self.sigma_s + self.sigma_a
-
-    @property
-    def reduced_sigma_s(self):
-        """σs′ = (1 − g)σs."""
-        return (1.0 - np.asarray(self.g)) * self.sigma_s
-
-    @property
-    def reduced_sigma_t(self):
-        """σt′ = σs′ + σa."""
-        return self.reduced_sigma_s + self.sigma_a
-
-    @property
-    def reduced_albedo(self):
-        """α′ = σs′/σt′."""
-        return self.reduced_sigma_s / self.reduced_sigma_t
-
-    @property
-    def albedo(self):
-        return self.sigma_s / self.sigma_t
-
-    @property
-    def diffusion_coefficient(self):
-        """D = 1/(3σt′) (classical diffusion)."""
-        return 1.0 / (3.0 * self.reduced_sigma_t)
-
-    @property
-    def sigma_tr(self):
-        """Effective transport coefficient σtr = √(3σa σt′) = √(σa/D)."""
-        return np.sqrt(3.0 * np.asarray(self.sigma_a) * self.reduced_sigma_t)
 
     def channel(self, index: int) -> Medium:
         """One colour channel as a scalar medium."""

@@ -27,14 +27,24 @@ def analytic_diffuse_reflectance(model: str, m: Medium) -> np.ndarray:
     raise ScatterLabError(f"no closed form for the {model!r} model; use total_diffuse_reflectance")
 
 
+#: Normal incidence: the trapezoidal rule in log r over this range (in transport mean free paths 1/σt′)
+#: with this many nodes per decade; agrees with adaptive quadrature within 10⁻⁶ (tested).
+LOG_RADIUS_RANGE, NODES_PER_DECADE = (1e-8, 1e7), 48
+
+
 def total_diffuse_reflectance(model: str, m: Medium, *, incidence_deg: float = 0.0) -> np.ndarray:
     """π ∫ S_d(xᵢ, ωᵢ; xₒ) dAₒ over the plane by numerical quadrature (per channel).
 
     The light arrives at ``incidence_deg`` from the normal in the x–z plane. Integrates in
     polar coordinates around xᵢ with the radius in units of the transport mean free path.
+    At normal incidence every model's profile is radially symmetric, so R_d = 2π² ∫ S_d(r) r² d(ln r)
+    on one ray, all channels at once (what the albedo inversion tables need, fast); otherwise
+    adaptive quadrature over rings.
     """
     if model not in MODELS:
         raise ScatterLabError(f"unknown BSSRDF model {model!r}; choose one of {', '.join(MODELS)}")
+    if incidence_deg == 0.0:
+        return _normal_incidence_reflectance(model, m)
     channels = [m.channel(c) for c in range(m.channels)] if m.channels else [m]
     theta = np.radians(incidence_deg)
     wi = np.array([-np.sin(theta), 0.0, np.cos(theta)])
@@ -52,4 +62,19 @@ def total_diffuse_reflectance(model: str, m: Medium, *, incidence_deg: float = 0
 
         value, _ = integrate.quad(ring, 0.0, 1.0, limit=400, epsrel=1e-7, points=[1e-6, 1e-4, 1e-2])
         out.append(np.pi * value)
+    return np.array(out) if m.channels else out[0]
+
+
+def _normal_incidence_reflectance(model: str, m: Medium) -> np.ndarray:
+    """π ∫ 2π r S_d(r) dr with r = e^s: the trapezoidal rule in s, spectrally accurate for an integrand that
+    vanishes at both ends (r² S_d → 0 at 0, e^{−σtr r} beyond)."""
+    low, high = np.log10(LOG_RADIUS_RANGE[0]), np.log10(LOG_RADIUS_RANGE[1])
+    u = np.logspace(low, high, int((high - low) * NODES_PER_DECADE) + 1)
+    n = np.array([0.0, 0.0, 1.0])
+    out = []
+    for medium in ([m.channel(c) for c in range(m.channels)] if m.channels else [m]):
+        r = u / float(medium.reduced_sigma_t)
+        xo = np.stack([r, np.zeros_like(r), np.zeros_like(r)], axis=1)
+        s_d = MODELS[model](medium, np.zeros(3), n, n, xo, np.broadcast_to(n, xo.shape))
+        out.append(2.0 * np.pi**2 * np.trapezoid(s_d * r**2, np.log(u)))
     return np.array(out) if m.channels else out[0]

@@ -87,9 +87,21 @@ def _add_common_flags(parser: argparse.ArgumentParser) -> None:
                         help="longest path, -1 for none (default: the liquid's, 256 for juice; dense liquids "
                              "such as milk need longer paths)")
     parser.add_argument("--variant", choices=VARIANTS, help="Mitsuba variant (default: CUDA if present)")
+    parser.add_argument("--spectral", action="store_true",
+                        help="render in the variant's spectral twin: the liquid's σs(λ), σa(λ) feed the medium "
+                             "directly, without RGB band averages (η and g stay one number)")
     parser.add_argument("--overwrite", action="store_true", help="replace existing output files")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+
+
+def _variant(args: argparse.Namespace) -> str | None:
+    """The variant asked for: with ``--spectral`` its spectral twin, chosen now."""
+    if not args.spectral:
+        return args.variant
+    from scatterlab.render.backend import choose_variant
+
+    return choose_variant(args.variant, spectral=True)
 
 
 def scene_description(scene: str | None, model: str | None, changes: dict):
@@ -121,7 +133,7 @@ def run_liquid(args: argparse.Namespace) -> int:
     if args.save_scene:
         save_json(description, args.save_scene, overwrite=args.overwrite)
     scene = load_scene(description, width=args.width, height=args.height, optics=optics, integrator=args.integrator,
-                       max_depth=_max_depth(args, description), variant=args.variant)
+                       max_depth=_max_depth(args, description), variant=_variant(args))
     rendered = render_and_write(scene, args, default_spp=256)
     if rendered is None:
         return 130
@@ -160,12 +172,14 @@ def _grid(args: argparse.Namespace, description, columns, rows) -> int:
         raise ScatterLabError(f"the contact sheet is a PNG; --out must end in .png, got {args.out!r}")
     check_writable(args.out, overwrite=args.overwrite)
     if on_workers(args):
+        if args.spectral:
+            raise ScatterLabError("--spectral renders in this process; leave out --executor ray")
         path, cells = _grid_on_workers(args, description, columns, rows)
     else:
         path, cells = render_grid(description, columns, rows, args.out, width=args.width, height=args.height,
                                   spp=args.spp, time_limit_s=args.time_limit, spp_per_pass=args.spp_per_pass,
                                   seed=args.seed, integrator=args.integrator,
-                                  max_depth=_max_depth(args, description), variant=args.variant,
+                                  max_depth=_max_depth(args, description), variant=_variant(args),
                                   progress=not args.quiet, overwrite=args.overwrite)
     print(f"wrote {path} ({len(cells)} cells)", file=sys.stderr)
     if args.json:

@@ -15,13 +15,29 @@ from scatterlab.errors import BackendError, ScatterLabError
 from scatterlab.render.llvm import INSTALL_HINT, find_libllvm
 
 VARIANTS = ("cuda_ad_rgb", "llvm_ad_rgb")
+#: Spectral twins of :data:`VARIANTS` (four wavelengths per path, hero-wavelength sampling): ScatterLab's
+#: plugins and the liquid scenes run in them (``render juice --spectral``); the other scenes are RGB.
+SPECTRAL_VARIANTS = ("cuda_ad_spectral", "llvm_ad_spectral")
+ALL_VARIANTS = VARIANTS + SPECTRAL_VARIANTS
 _chosen: str | None = None
+
+
+def spectral_twin(variant: str) -> str:
+    """The spectral variant on the same backend as ``variant`` (itself when it is spectral)."""
+    return variant.replace("_rgb", "_spectral")
+
+
+def is_spectral() -> bool:
+    """Whether the chosen variant carries wavelengths (mi.Spectrum holds wavelength samples, not RGB)."""
+    import mitsuba as mi
+
+    return "spectral" in (mi.variant() or "")
 
 
 def _requested(variant: str | None) -> str | None:
     requested = variant or os.environ.get("SCATTERLAB_VARIANT") or None
-    if requested is not None and requested not in VARIANTS:
-        raise ScatterLabError(f"unknown Mitsuba variant {requested!r}; choose one of {', '.join(VARIANTS)}")
+    if requested is not None and requested not in ALL_VARIANTS:
+        raise ScatterLabError(f"unknown Mitsuba variant {requested!r}; choose one of {', '.join(ALL_VARIANTS)}")
     return requested
 
 
@@ -34,10 +50,18 @@ def _cuda_works() -> bool:
         return False
 
 
-def choose_variant(variant: str | None = None) -> str:
-    """Set (once) and return the Mitsuba variant; later calls must agree with the first."""
+def _default_variant() -> str:
+    return "cuda_ad_rgb" if _cuda_works() else "llvm_ad_rgb"
+
+
+def choose_variant(variant: str | None = None, *, spectral: bool = False) -> str:
+    """Set (once) and return the Mitsuba variant; later calls must agree with the first.
+
+    ``spectral`` asks for the spectral twin of ``variant`` (or of the default, CUDA when it works)."""
     global _chosen
     requested = _requested(variant)
+    if spectral:
+        requested = spectral_twin(requested or _chosen or _default_variant())
     if _chosen is not None:
         if requested is not None and requested != _chosen:
             raise ScatterLabError(f"the Mitsuba variant is already {_chosen}; it cannot change to {requested} in one process")
@@ -50,16 +74,16 @@ def choose_variant(variant: str | None = None) -> str:
     import mitsuba as mi
 
     preset = mi.variant()
-    if requested is None and preset in VARIANTS:  # a Mitsuba user chose already: keep theirs (and their log)
+    if requested is None and preset in ALL_VARIANTS:  # a Mitsuba user chose already: keep theirs (and their log)
         _chosen = preset
         return preset
     if requested is None:
-        requested = "cuda_ad_rgb" if _cuda_works() else "llvm_ad_rgb"
-    if requested == "llvm_ad_rgb" and not dr.has_backend(dr.JitBackend.LLVM):
+        requested = _default_variant()
+    if requested.startswith("llvm") and not dr.has_backend(dr.JitBackend.LLVM):
         raise BackendError(f"no CUDA GPU and Dr.Jit's CPU backend could not load LLVM. {INSTALL_HINT}")
-    if requested == "cuda_ad_rgb" and not _cuda_works():
-        raise BackendError("cuda_ad_rgb was requested but no working CUDA device/driver was found; "
-                           "install the NVIDIA driver or choose llvm_ad_rgb")
+    if requested.startswith("cuda") and not _cuda_works():
+        raise BackendError(f"{requested} was requested but no working CUDA device/driver was found; "
+                           f"install the NVIDIA driver or choose {requested.replace('cuda', 'llvm')}")
     mi.set_variant(requested)
     _log_to_stderr(mi)
     _chosen = requested
@@ -81,9 +105,9 @@ def _log_to_stderr(mi) -> None:
     logger.add_appender(StderrAppender())
 
 
-def mitsuba(variant: str | None = None) -> ModuleType:
-    """The ``mitsuba`` module with the project's variant set."""
-    choose_variant(variant)
+def mitsuba(variant: str | None = None, *, spectral: bool = False) -> ModuleType:
+    """The ``mitsuba`` module with the project's variant set (``spectral``: its spectral twin)."""
+    choose_variant(variant, spectral=spectral)
     import mitsuba as mi
 
     return mi

@@ -48,7 +48,7 @@ def render_grid(description: LiquidGlassScene, columns: Axis, rows: Axis | None,
     bar = _cell_bar(len(cells), progress, liquid.title.lower())
     try:
         for i, (cell, cell_optics) in enumerate(zip(cells, optics)):
-            update_liquid(scene, cell_optics.liquid)
+            update_liquid(scene, cell_optics.liquid, spectral=cell_optics.liquid_spectral)
             result = ProgressiveRenderer(scene, spp_per_pass=spp_per_pass, seed=seed).run(
                 spp=spp, time_limit_s=time_limit_s, progress=False)
             images[i] = result.image

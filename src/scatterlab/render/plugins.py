@@ -21,7 +21,7 @@ from __future__ import annotations
 from types import ModuleType
 
 from scatterlab.errors import ScatterLabError
-from scatterlab.render.backend import VARIANTS, mitsuba
+from scatterlab.render.backend import ALL_VARIANTS, mitsuba
 from scatterlab.render.merl import PLUGIN as MERL_PLUGIN
 from scatterlab.render.sss import INTEGRATOR_PLUGIN, MATERIAL_PLUGIN
 
@@ -45,15 +45,15 @@ def register(variant: str | None = None) -> ModuleType:
 
 def register_current() -> ModuleType:
     """Register every plugin for the variant a Mitsuba user has already set (``mi.set_variant``); call it
-    again after switching variants. ScatterLab's plugins run in its vectorised RGB variants."""
+    again after switching variants. ScatterLab's plugins run in the vectorised RGB and spectral variants."""
     import mitsuba as mi
 
     variant = mi.variant()
     if variant is None:
         raise ScatterLabError("set a Mitsuba variant first, e.g. mi.set_variant('llvm_ad_rgb'), then register "
                               "ScatterLab's plugins")
-    if variant not in VARIANTS:
-        raise ScatterLabError(f"ScatterLab's plugins run in {', '.join(VARIANTS)}; the current variant is {variant}")
+    if variant not in ALL_VARIANTS:
+        raise ScatterLabError(f"ScatterLab's plugins run in {', '.join(ALL_VARIANTS)}; the current variant is {variant}")
     return _register_all(mi)
 
 

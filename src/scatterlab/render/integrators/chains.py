@@ -42,10 +42,10 @@ MAX_STEP = 0.25
 MAX_HALVINGS = 4
 
 
-def medium_coefficients(medium: Any, p: Any, active: Any) -> tuple[Any, Any]:
-    """(σs, σt) of a homogeneous medium (zeros where there is none)."""
+def medium_coefficients(medium: Any, p: Any, wavelengths: Any, active: Any) -> tuple[Any, Any]:
+    """(σs, σt) of a homogeneous medium at the path's ``wavelengths`` (zeros where there is none)."""
     mei = dr.zeros(mi.MediumInteraction3f)
-    mei.p = p
+    mei.p, mei.wavelengths = p, wavelengths
     sigma_s, _, sigma_t = medium.get_scattering_coefficients(mei, active)
     return dr.select(active, sigma_s, 0.0), dr.select(active, sigma_t, 0.0)
 
@@ -53,9 +53,9 @@ def medium_coefficients(medium: Any, p: Any, active: Any) -> tuple[Any, Any]:
 def escape_probability(sigma_s: Any, distance: Any) -> Any:
     """Probability that the integrator's free-flight sampling crosses ``distance`` unscattered.
 
-    Distances are drawn from σs of a uniformly chosen colour channel (absorption is a
-    weight), so the probability is the channel mean of exp(−σs d) (one-sample MIS over
-    the channels, as in Miller et al. 2019's spectral tracking).
+    Distances are drawn from σs of a uniformly chosen colour channel or wavelength sample
+    (absorption is a weight), so the probability is the channel mean of exp(−σs d) (one-sample
+    MIS over the channels, as in Miller et al. 2019's spectral tracking).
     """
     return dr.mean(dr.exp(-sigma_s * distance))
 
@@ -166,7 +166,7 @@ def trace_chain(scene: Any, origin: Any, direction: Any, medium: Any, to_surface
     while going:
         si = scene.ray_intersect(ray, mi.RayFlags.All | mi.RayFlags.dNSdUV, False, going)
         in_medium = going & (medium != None)  # noqa: E711 - Dr.Jit pointer comparison
-        sigma_s, sigma_t = medium_coefficients(medium, ray.o, in_medium)
+        sigma_s, sigma_t = medium_coefficients(medium, ray.o, ray.wavelengths, in_medium)
         length = dr.select(si.is_valid(), si.t, dr.minimum(ray.maxt, 1e30))
         transmittance[in_medium] = transmittance * dr.exp(-sigma_t * length)
         sampling[in_medium] = sampling * escape_probability(sigma_s, length)

@@ -55,9 +55,10 @@ SAME_DIRECTION = 1e-5
 
 
 def _channel(spectrum: Any, index: Any) -> Any:
+    """Entry ``index`` of a Spectrum (an RGB channel, or a wavelength sample in spectral variants)."""
     value = mi.Float(spectrum[0])
-    value[index == 1] = spectrum[1]
-    value[index == 2] = spectrum[2]
+    for i in range(1, dr.size_v(mi.Spectrum)):
+        value[index == i] = spectrum[i]
     return value
 
 
@@ -82,9 +83,9 @@ def _phase_probability(phase_ctx: Any, medium: Any, ref: Any, wi: Any, at_medium
     return dr.select(at_medium_vertex, dr.minimum(1.0, 4.0 * dr.pi * phase_pdf / threshold), 1.0)
 
 
-def _depth_probability(medium: Any, p: Any, depth: Any, active: Any) -> Any:
-    """q_depth of the attempt whose seed runs ``depth`` through the vertex's medium."""
-    _, sigma_t = medium_coefficients(medium, p, active & (medium != None))  # noqa: E711
+def _depth_probability(medium: Any, ref: Any, depth: Any, active: Any) -> Any:
+    """q_depth of the attempt from ``ref`` whose seed runs ``depth`` through the vertex's medium."""
+    _, sigma_t = medium_coefficients(medium, ref.p, ref.wavelengths, active & (medium != None))  # noqa: E711
     return dr.minimum(1.0, dr.exp(-dr.min(sigma_t) * depth) / DEPTH_THRESHOLD)
 
 
@@ -96,7 +97,7 @@ def _free_flight(sampler: Any, medium: Any, ray: Any, si: Any, channel: Any, act
     channel's density over the hero's (hero-channel spectral MIS, Miller et al. 2019 §5).
     """
     in_medium = active & (medium != None)  # noqa: E711 - Dr.Jit pointer comparison
-    sigma_s, sigma_t = medium_coefficients(medium, ray.o, in_medium)
+    sigma_s, sigma_t = medium_coefficients(medium, ray.o, ray.wavelengths, in_medium)
     sigma_hero = _channel(sigma_s, channel)
     u = sampler.next_1d(in_medium)
     t_scatter = dr.select(sigma_hero > 0, -dr.log(dr.maximum(1.0 - u, 1e-30)) / sigma_hero, dr.inf)
@@ -180,7 +181,7 @@ class VolpathMNEE(mi.SamplingIntegrator):
         check = area_hit & chain & (p_area > 0)
         seed, depth = seed_direction(scene, x0, si.p, si.n, self.max_interfaces, check)
         attempted = (_phase_probability(phase_ctx, medium0, x0, x0_wi, x0_in_medium, si.p, check, self.threshold)
-                     * _depth_probability(medium0, x0.p, depth, check))
+                     * _depth_probability(medium0, x0, depth, check))
         verify = solve_chain(scene, x0, seed, si.p, si.n, emitter, medium0, mi.Bool(True), mi.Float(dr.inf),
                              self.max_interfaces, self.newton_iterations, check)
         same = check & verify.found & (dr.dot(verify.direction, w0) > 1.0 - SAME_DIRECTION)
@@ -206,7 +207,7 @@ class VolpathMNEE(mi.SamplingIntegrator):
                                                                vertex, self.threshold), 1.0)
         vertex = vertex & (sampler.next_1d(vertex) < phase_stage)
         seed, depth = seed_direction(scene, ref, ds.p, ds.n, self.max_interfaces, vertex & to_surface)
-        depth_stage = dr.select(to_surface, _depth_probability(vertex_medium, ref.p, depth, vertex), 1.0)
+        depth_stage = dr.select(to_surface, _depth_probability(vertex_medium, ref, depth, vertex), 1.0)
         vertex = vertex & (sampler.next_1d(vertex) < depth_stage)
         attempted = phase_stage * depth_stage
         solution = solve_chain(scene, ref, dr.select(to_surface, seed, ds.d), ds.p, ds.n, ds.emitter, vertex_medium,
@@ -236,7 +237,8 @@ class VolpathMNEE(mi.SamplingIntegrator):
         # the path's weight is throughput / mean(density) = hero / mean(ratios).
         hero = mi.Spectrum(1.0)
         ratios = mi.Spectrum(1.0)
-        channel = mi.UInt32(dr.minimum(dr.floor(sampler.next_1d(active) * 3.0), 2.0))
+        channels = dr.size_v(mi.Spectrum)  # 3 RGB channels, or the spectral variants' wavelength samples
+        channel = mi.UInt32(dr.minimum(dr.floor(sampler.next_1d(active) * channels), channels - 1))
         eta_product = mi.Float(1.0)
         depth = mi.UInt32(0)
         medium = dr.zeros(mi.MediumPtr) if medium is None else mi.MediumPtr(medium)

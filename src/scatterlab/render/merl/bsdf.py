@@ -12,6 +12,7 @@ from scatterlab.errors import ScatterLabError
 from scatterlab.render.merl import SAMPLING
 from scatterlab.render.merl.lookup import TableLookup
 from scatterlab.render.merl.sampling import HalfVectorSampler
+from scatterlab.render.spectra import spectrum_from_rgb
 
 
 class MerlBSDF(mi.BSDF):
@@ -71,10 +72,10 @@ class MerlBSDF(mi.BSDF):
         bs.sampled_type = mi.UInt32(+mi.BSDFFlags.GlossyReflection)
         bs.sampled_component = 0
         value = self.lookup(wi, wo, active) * (wo.z / dr.maximum(pdf, 1e-30))
-        return bs, dr.select(active, mi.Spectrum(value), 0.0)
+        return bs, dr.select(active, spectrum_from_rgb(value, si.wavelengths), 0.0)
 
     def eval(self, ctx: Any, si: Any, wo: Any, active: Any = True) -> Any:
-        return mi.Spectrum(self.lookup(si.wi, wo, active) * dr.maximum(wo.z, 0.0))
+        return spectrum_from_rgb(self.lookup(si.wi, wo, active) * dr.maximum(wo.z, 0.0), si.wavelengths)
 
     def pdf(self, ctx: Any, si: Any, wo: Any, active: Any = True) -> Any:
         return self._pdf(si.wi, wo, mi.Bool(active))

@@ -35,9 +35,10 @@ from scatterlab.color import THESIS_WAVELENGTHS_NM, spectrum_to_rgb
 from scatterlab.errors import ScatterLabError
 from scatterlab.geometry import TriangleMesh, revolve
 from scatterlab.materials import get_liquid
-from scatterlab.optics import CROWN_GLASS_SIGMA_A_PER_M, RGBOptics, nk5_index
+from scatterlab.optics import CROWN_GLASS_SIGMA_A_PER_M, RGBOptics, SpectralOptics, nk5_index
 from scatterlab.render.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
-from scatterlab.render.scenes.building import dielectric, environment_map, homogeneous_medium, medium_values, orbit
+from scatterlab.render.scenes.building import (dielectric, environment_map, homogeneous_medium, medium_values, orbit,
+                                               spectral_medium_values, white_radiance)
 
 #: Gap between the glass base and the tabletop, so the two never coincide.
 TABLE_GAP_M = 2e-4
@@ -285,6 +286,8 @@ class SceneOptics:
     glass_eta: float
     glass_sigma_a_per_m: tuple[float, float, float]
     liquid: RGBOptics
+    #: The liquid's spectra, which a spectral variant's medium takes directly (``liquid`` is their band average).
+    liquid_spectral: SpectralOptics | None = None
 
     @property
     def liquid_eta(self) -> float:
@@ -300,13 +303,13 @@ def scene_optics(description: LiquidGlassScene) -> SceneOptics:
 
     Mitsuba's RGB dielectrics and Henyey–Greenstein phase functions take one real value,
     so the index of refraction and g are the means of their R, G, B band averages
-    (their spread is below 0.01 for juice; milk's g spreads by 0.03).
+    (their spread is below 0.01 for juice; milk's g spreads by 0.03); in spectral variants too.
     """
     spec = description.liquid
-    liquid = spec.liquid().optics(THESIS_WAVELENGTHS_NM, **spec.parameters).to_rgb()
+    spectral = spec.liquid().optics(THESIS_WAVELENGTHS_NM, **spec.parameters)
     glass_eta = float(np.mean(spectrum_to_rgb(nk5_index(THESIS_WAVELENGTHS_NM), THESIS_WAVELENGTHS_NM, "index")))
     sigma_a = tuple(float(s * description.glass.absorption_scale) for s in CROWN_GLASS_SIGMA_A_PER_M)
-    return SceneOptics(glass_eta, sigma_a, liquid)
+    return SceneOptics(glass_eta, sigma_a, spectral.to_rgb(), spectral)
 
 
 def _arc(centre: tuple[float, float], radius: float, start_deg: float, stop_deg: float, count: int) -> np.ndarray:
@@ -373,7 +376,7 @@ def scene_dict(description: LiquidGlassScene, optics: SceneOptics, *, width: int
     mi = register(variant)
     T = mi.ScalarTransform4f
     glass_medium = homogeneous_medium(mi, np.zeros(3), np.asarray(optics.glass_sigma_a_per_m), 0.0)
-    liquid_medium = homogeneous_medium(mi, optics.liquid.sigma_s_per_m, optics.liquid.sigma_a_per_m, optics.liquid_g)
+    liquid_medium = _liquid_medium(mi, optics)
     meshes = glass_geometry(description.glass, description.liquid.fill_height_m)
     lift = (0.0, 0.0, TABLE_GAP_M)
     shapes = {
@@ -399,7 +402,7 @@ def scene_dict(description: LiquidGlassScene, optics: SceneOptics, *, width: int
         lights["light"] = {"type": "rectangle",
                            "to_world": T().look_at(origin=light_position.tolist(), target=centre.tolist(), up=[0, 0, 1])
                            .scale([0.5 * light.width_m, 0.5 * light.height_m, 1.0]),
-                           "emitter": {"type": "area", "radiance": {"type": "rgb", "value": [light.radiance] * 3}}}
+                           "emitter": {"type": "area", "radiance": white_radiance(light.radiance)}}
     environment = description.environment
     if environment.file:
         lights["environment"] = environment_map(mi, environment.file, environment.scale, environment.rotation_deg)
@@ -454,6 +457,35 @@ def _opaque(mi, value):
 ETA_TOLERANCE = 2e-3
 
 
+def _liquid_medium(mi, optics: SceneOptics):
+    """The liquid's medium: its spectra in a spectral variant, its band averages in RGB."""
+    from scatterlab.render.backend import is_spectral
+
+    if not is_spectral():
+        return homogeneous_medium(mi, optics.liquid.sigma_s_per_m, optics.liquid.sigma_a_per_m, optics.liquid_g)
+    spectral = _spectra(optics)
+    return homogeneous_medium(mi, spectral.sigma_s_per_m, spectral.sigma_a_per_m, optics.liquid_g,
+                              wavelength_nm=spectral.wavelength_nm)
+
+
+def _spectra(optics: SceneOptics) -> SpectralOptics:
+    if optics.liquid_spectral is None:
+        raise ScatterLabError("a spectral variant renders the liquid's spectra; these optics carry RGB values only")
+    return optics.liquid_spectral
+
+
+def _set_spectral_medium(mi, params, prefix: str, spectral: SpectralOptics) -> None:
+    """σt and albedo spectra in place, against the loaded ``scale`` as :func:`_set_medium` does."""
+    _, sigma_t, albedo, own_scale = spectral_medium_values(spectral.wavelength_nm, spectral.sigma_s_per_m,
+                                                           spectral.sigma_a_per_m)
+    import drjit as dr
+
+    if len(sigma_t) != dr.width(params[f"{prefix}.sigma_t.value.values"]):
+        raise ScatterLabError("the liquid's spectra changed wavelength grid: load the scene again")
+    params[f"{prefix}.sigma_t.value.values"] = mi.Float(sigma_t * own_scale / float(params[f"{prefix}.scale"]))
+    params[f"{prefix}.albedo.value.values"] = mi.Float(albedo)
+
+
 def _set_medium(mi, params, prefix: str, sigma_s, sigma_a) -> None:
     """σt and albedo as opaque colours; the medium's ``scale`` (a compile-time scalar) stays as loaded."""
     normalised, albedo, own_scale = medium_values(sigma_s, sigma_a)
@@ -472,15 +504,21 @@ def set_differentiable_medium(params, prefix: str, sigma_s, sigma_a) -> None:
     params[f"{prefix}.albedo.value.value"] = dr.select(sigma_t > 0, sigma_s / sigma_t, 0.0)
 
 
-def update_liquid(scene: Any, liquid: RGBOptics, *, eta_tolerance: float = ETA_TOLERANCE) -> None:
+def update_liquid(scene: Any, liquid: RGBOptics, *, spectral: SpectralOptics | None = None,
+                  eta_tolerance: float = ETA_TOLERANCE) -> None:
     """Change the liquid's optics in a loaded scene in place (any liquid: the medium is the same
     Mitsuba object): no rebuild, and no kernel recompilation unless the index of refraction moves
-    by more than ``eta_tolerance``."""
-    from scatterlab.render.backend import mitsuba
+    by more than ``eta_tolerance``. A spectral variant's scene takes the ``spectral`` optics."""
+    from scatterlab.render.backend import is_spectral, mitsuba
 
     mi = mitsuba()
     params = mi.traverse(scene)
-    _set_medium(mi, params, LIQUID_MEDIUM, liquid.sigma_s_per_m, liquid.sigma_a_per_m)
+    if is_spectral():
+        if spectral is None:
+            raise ScatterLabError("a spectral variant's liquid is updated from its spectra (spectral=…)")
+        _set_spectral_medium(mi, params, LIQUID_MEDIUM, spectral)
+    else:
+        _set_medium(mi, params, LIQUID_MEDIUM, liquid.sigma_s_per_m, liquid.sigma_a_per_m)
     params[f"{LIQUID_MEDIUM}.phase_function.g"] = _opaque(mi, float(np.mean(liquid.g)))
     eta = float(np.mean(liquid.eta))
     if abs(float(params["juice_air.bsdf.eta"]) - eta) > eta_tolerance:

@@ -30,8 +30,10 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from scatterlab.bssrdf.medium import Medium
-from scatterlab.render.sss.model import ModelEvaluator
+from scatterlab.errors import ScatterLabError
+from scatterlab.render.backend import is_spectral
+from scatterlab.render.sss.coefficients import MediumField
+from scatterlab.render.sss.model import ModelEvaluator, Profile
 from scatterlab.render.sss.sampling import (RadiusSampler, cosine_direction, fresnel_transmittance, incident_light,
                                              pick_channel, sampling_sigma, surface_point)
 
@@ -49,13 +51,13 @@ CHORD_STEP = 1e-5
 class Estimator:
     """The model, its Dr.Jit parameters and the radial sampler shared by the estimators."""
 
-    def __init__(self, medium: Medium, model: str, shape: Any, extent_m: float) -> None:
-        self.medium = medium
-        self.eta = medium.eta
-        self.model = ModelEvaluator(medium, model)
+    def __init__(self, field: MediumField, model: str, shape: Any, extent_m: float) -> None:
+        self.medium = field.representative  # per band: chooses the sampling radii
+        self.eta = field.eta
+        self.model = ModelEvaluator(field, model)
         self.shape = shape
         self.object_scene = mi.load_dict({"type": "scene", "object": shape})
-        self.radius = RadiusSampler(sampling_sigma(medium, extent_m), extent_m)
+        self.radius = RadiusSampler(sampling_sigma(self.medium, extent_m), extent_m)
         self.extent = float(extent_m)
 
     def prepare(self, scene: Any, seed: int) -> None:
@@ -69,8 +71,8 @@ class Estimator:
         """
         raise NotImplementedError
 
-    def _continuation(self, sampler: Any, x: Any, n: Any, xo: Any, no: Any, density: Any, count: Any,
-                      active: Any) -> tuple:
+    def _continuation(self, sampler: Any, profile: Profile, x: Any, n: Any, xo: Any, no: Any, density: Any,
+                      count: Any, wavelengths: Any, active: Any) -> tuple:
         """(interaction at xᵢ, ω, path weight, pdf(ω), valid) of a cosine-distributed continuation from xᵢ.
 
         The path weight S_d F_t(ω) (n·ω) / (pdf(ω) pdf(xᵢ)) · count = S_d F_t π count / pdf(xᵢ), with
@@ -79,16 +81,17 @@ class Estimator:
         active = active & (density > 0)
         direction, pdf = cosine_direction(n, sampler.next_2d(active))
         transmittance = fresnel_transmittance(dr.dot(direction, n), self.eta)
-        weight = self.model(x, n, direction, xo, no) * (transmittance * dr.pi * count / dr.select(active, density, 1.0))
+        weight = profile(x, n, direction, xo, no) * (transmittance * dr.pi * count / dr.select(active, density, 1.0))
         valid = active & (pdf > 0) & dr.all(dr.isfinite(weight)) & dr.any(weight > 0)
-        return surface_point(x, n), direction, dr.select(valid, weight, 0.0), pdf, valid
+        return surface_point(x, n, wavelengths), direction, dr.select(valid, weight, 0.0), pdf, valid
 
-    def _contribution(self, scene: Any, sampler: Any, xi: Any, ni: Any, xo: Any, no: Any, density: Any,
-                      active: Any) -> Any:
+    def _contribution(self, scene: Any, sampler: Any, profile: Profile, xi: Any, ni: Any, xo: Any, no: Any,
+                      density: Any, wavelengths: Any, active: Any) -> Any:
         """S_d F_t L_i cos / (pdf(ωᵢ) pdf(xᵢ)) for one point of incidence of area density ``density``."""
         active = active & (density > 0)
-        wi, irradiance = incident_light(scene, xi, ni, self.eta, sampler.next_2d(active), active)
-        value = self.model(xi, ni, wi, xo, no) * irradiance / dr.select(active, density, 1.0)
+        wi, irradiance = incident_light(scene, surface_point(xi, ni, wavelengths), self.eta, sampler.next_2d(active),
+                                        active)
+        value = profile(xi, ni, wi, xo, no) * irradiance / dr.select(active, density, 1.0)
         return dr.select(active & dr.all(dr.isfinite(value)), value, 0.0)
 
 
@@ -97,6 +100,7 @@ class CameraEstimator(Estimator):
 
     def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
         xo, no = si.p, si.sh_frame.n
+        profile = self.model.at(si, active)
         frame = mi.Frame3f(no)
         channel, u = pick_channel(sampler.next_1d(active))
         r = self.radius.sample(channel, u)
@@ -110,8 +114,8 @@ class CameraEstimator(Estimator):
         jacobian = (dr.abs(dr.dot(ni, d)) * dr.squared_norm(on_plane - viewer)
                     / dr.maximum(dr.abs(dr.dot(no, d)) * dr.square(hit.t), 1e-30))
         density = self.radius.planar_density(r) * jacobian
-        return (self._contribution(scene, sampler, hit.p, ni, xo, no, density, active),
-                self._continuation(sampler, hit.p, ni, xo, no, density, 1.0, active))
+        return (self._contribution(scene, sampler, profile, hit.p, ni, xo, no, density, si.wavelengths, active),
+                self._continuation(sampler, profile, hit.p, ni, xo, no, density, 1.0, si.wavelengths, active))
 
 
 class ProbeEstimator(Estimator):
@@ -121,6 +125,7 @@ class ProbeEstimator(Estimator):
     def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any, light: bool = True) -> Any:
         """As :meth:`Estimator.estimate`; ``light=False`` skips the light samples (continuation only)."""
         xo, no = si.p, si.sh_frame.n
+        profile = self.model.at(si, active)
         frame = mi.Frame3f(no)
         u_axis = sampler.next_1d(active)
         normal_axis = u_axis < AXIS_PROBABILITIES[0]
@@ -142,7 +147,7 @@ class ProbeEstimator(Estimator):
             hit = self.object_scene.ray_intersect(ray, searching)
             searching &= hit.is_valid()
             density = self._density(hit.p, hit.sh_frame.n, xo, frame)
-            total += self._light_at_hit(scene, sampler, hit, xo, no, density, searching, light)
+            total += self._light_at_hit(scene, sampler, profile, hit, xo, no, density, si.wavelengths, searching, light)
             # one hit, uniform among those found (reservoir sampling), continues the path for all of them
             hits[searching] = hits + 1
             pick = searching & (sampler.next_1d(searching) * mi.Float(hits) < 1.0)
@@ -152,15 +157,15 @@ class ProbeEstimator(Estimator):
             # continue along the chord itself: spawn_ray's offset along the normal would bend the
             # chord off the sampled line and bias grazing chords (their two hits lie close together)
             ray.o = ray(hit.t + CHORD_STEP * self.extent)
-        continuation = self._continuation(sampler, chosen_p, chosen_n, xo, no, chosen_density, mi.Float(hits),
-                                          mi.Bool(active) & (hits > 0))
+        continuation = self._continuation(sampler, profile, chosen_p, chosen_n, xo, no, chosen_density, mi.Float(hits),
+                                          si.wavelengths, mi.Bool(active) & (hits > 0))
         return total, continuation
 
-    def _light_at_hit(self, scene: Any, sampler: Any, hit: Any, xo: Any, no: Any, density: Any, active: Any,
-                      light: bool) -> Any:
+    def _light_at_hit(self, scene: Any, sampler: Any, profile: Profile, hit: Any, xo: Any, no: Any, density: Any,
+                      wavelengths: Any, active: Any, light: bool) -> Any:
         if not light:
             return mi.Spectrum(0.0)
-        return self._contribution(scene, sampler, hit.p, hit.sh_frame.n, xo, no, density, active)
+        return self._contribution(scene, sampler, profile, hit.p, hit.sh_frame.n, xo, no, density, wavelengths, active)
 
     def _density(self, x: Any, n: Any, xo: Any, frame: Any) -> Any:
         """Σ_axes P(axis) (1/3)Σ_c p_c(r_axis)/(2π r_axis) |n·axis|: the hit's area density."""
@@ -181,12 +186,15 @@ class ThesisEstimator(ProbeEstimator):
     unusably heavy tails).
     """
 
-    def __init__(self, medium: Medium, model: str, shape: Any, extent_m: float, *,
+    def __init__(self, field: MediumField, model: str, shape: Any, extent_m: float, *,
                  surface_samples: int = DEFAULT_SURFACE_SAMPLES, inclusion: bool = True) -> None:
-        super().__init__(medium, model, shape, extent_m)
+        if is_spectral():
+            raise ScatterLabError("the thesis estimator stores its light samples before the paths choose their "
+                                  "wavelengths: use the probe or camera estimator in a spectral variant")
+        super().__init__(field, model, shape, extent_m)
         self.count = int(surface_samples)
         self.inclusion = bool(inclusion)
-        self.inclusion_sigma = float(np.mean(np.asarray(medium.sigma_tr)))
+        self.inclusion_sigma = float(np.mean(np.asarray(self.medium.sigma_tr)))
         self._points = self._normals = self._directions = self._flux = None
 
     def prepare(self, scene: Any, seed: int) -> None:
@@ -195,8 +203,8 @@ class ThesisEstimator(ProbeEstimator):
         state, sequence = mi.sample_tea_32(dr.opaque(mi.UInt32, int(seed)), index)
         rng = mi.PCG32(size=self.count, initstate=mi.UInt64(state), initseq=mi.UInt64(sequence))
         ps = self.shape.sample_position(0.0, mi.Point2f(rng.next_float32(), rng.next_float32()))
-        wi, irradiance = incident_light(scene, ps.p, ps.n, self.eta, mi.Point2f(rng.next_float32(), rng.next_float32()),
-                                        mi.Bool(True))
+        wi, irradiance = incident_light(scene, surface_point(ps.p, ps.n), self.eta,
+                                        mi.Point2f(rng.next_float32(), rng.next_float32()), mi.Bool(True))
         self._points, self._normals, self._directions = ps.p, ps.n, wi
         self._flux = irradiance / ps.pdf
         dr.eval(self._points, self._normals, self._directions, self._flux)
@@ -204,6 +212,7 @@ class ThesisEstimator(ProbeEstimator):
     @dr.syntax
     def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
         xo, no = si.p, si.sh_frame.n
+        profile = self.model.at(si, active)
         total = mi.Spectrum(0.0)
         j = mi.UInt32(0)
         active = mi.Bool(active)
@@ -213,7 +222,7 @@ class ThesisEstimator(ProbeEstimator):
             wi = dr.gather(mi.Vector3f, self._directions, j, active)
             flux = dr.gather(mi.Spectrum, self._flux, j, active)
             weight = self._inclusion_weight(sampler, xo, xi, active)
-            value = self.model(xi, ni, wi, xo, no) * flux * weight
+            value = profile(xi, ni, wi, xo, no) * flux * weight
             total += dr.select(weight > 0, value, 0.0)
             j += 1
         return total / self.count, ProbeEstimator.estimate(self, scene, sampler, si, viewer, active, light=False)[1]
@@ -227,8 +236,8 @@ class ThesisEstimator(ProbeEstimator):
 
 
 
-def make_estimator(name: str, medium: Medium, model: str, shape: Any, extent_m: float, **options: Any) -> Estimator:
-    """The estimator called ``name`` (one of :data:`scatterlab.render.sss.ESTIMATORS`)."""
+def make_estimator(name: str, field: MediumField, model: str, shape: Any, extent_m: float, **options: Any) -> Estimator:
+    """The estimator called ``name`` (one of :data:`scatterlab.render.sss.ESTIMATORS`) for a material's medium."""
     if name == "thesis":
-        return ThesisEstimator(medium, model, shape, extent_m, **options)
-    return {"camera": CameraEstimator, "probe": ProbeEstimator}[name](medium, model, shape, extent_m)
+        return ThesisEstimator(field, model, shape, extent_m, **options)
+    return {"camera": CameraEstimator, "probe": ProbeEstimator}[name](field, model, shape, extent_m)

@@ -85,7 +85,7 @@ class SSSReference(mi.SamplingIntegrator):
                 box = shape.bbox()
                 options = ({"surface_samples": self.surface_samples, "inclusion": self.inclusion}
                            if self.estimator_name == "thesis" else {})
-                self._estimators[id(shape)] = make_estimator(self.estimator_name, material.medium, material.model,
+                self._estimators[id(shape)] = make_estimator(self.estimator_name, material.field, material.model,
                                                              shape, float(dr.norm(box.max - box.min)), **options)
             estimator = self._estimators[id(shape)]
             estimator.prepare(scene, seed)

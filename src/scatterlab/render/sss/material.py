@@ -13,11 +13,11 @@ from typing import Any
 
 import drjit as dr
 import mitsuba as mi
-import numpy as np
 
+from scatterlab._validate import finite_in_range
 from scatterlab.bssrdf.dipoles import MODELS
-from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
+from scatterlab.render.sss.coefficients import MediumField, Value
 
 
 class BSSRDFMaterial(mi.BSDF):
@@ -30,16 +30,20 @@ class BSSRDFMaterial(mi.BSDF):
     ``material`` string    a measured material by name (``scatterlab materials list``:
                            Jensen 2001, Narasimhan 2006), instead of the four below
     ``scale``    float     with ``material``: multiplies σs and σa (default 1)
-    ``albedo``   rgb       an artist's diffuse albedo (the model's R_d), with ``mfp``
-    ``mfp``      rgb       diffuse mean free path 1/σ_tr in metres (Jensen & Buhler 2002;
-                           :func:`scatterlab.bssrdf.inversion.artist_medium`)
-    ``sigma_s``  rgb       scattering coefficient per metre
-    ``sigma_a``  rgb       absorption coefficient per metre
-    ``g``        rgb       Henyey–Greenstein asymmetry
+    ``albedo``   texture   an artist's diffuse albedo (the model's R_d), with ``mfp``
+    ``mfp``      texture   diffuse mean free path 1/σ_tr in metres (Jensen & Buhler 2002;
+                           inverted per texel, :mod:`scatterlab.render.sss.coefficients`)
+    ``sigma_s``  texture   scattering coefficient per metre
+    ``sigma_a``  texture   absorption coefficient per metre
+    ``g``        texture   Henyey–Greenstein asymmetry (default 0)
     ``eta``      float     relative index of refraction (default 1.3)
     ``model``    string    ``directional`` (default), ``better``, ``standard`` or ``pbd``
                            (:data:`scatterlab.bssrdf.dipoles.MODELS`)
     ============ ========= ===========================================================
+
+    Each "texture" is a float, an ``rgb``, a ``spectrum`` or any Mitsuba texture (``bitmap``…);
+    the exit point's texel drives the profile. In spectral variants every value is evaluated at
+    the path's wavelengths (an RGB constant through the sRGB spectral model, scaled).
     """
 
     def __init__(self, props: Any) -> None:
@@ -47,7 +51,8 @@ class BSSRDFMaterial(mi.BSDF):
         self.model = str(props.get("model", "directional"))
         if self.model not in MODELS:
             raise ScatterLabError(f"unknown BSSRDF model {self.model!r}; choose one of {', '.join(MODELS)}")
-        self.medium = _medium(props, self.model)
+        self.field = _field(props, self.model)
+        self.medium = self.field.representative
         self.m_flags = mi.BSDFFlags.DeltaReflection | mi.BSDFFlags.FrontSide
         self.m_components = [self.m_flags]
 
@@ -81,32 +86,36 @@ class BSSRDFMaterial(mi.BSDF):
                 f"g={list(m.g)}, eta={m.eta}]")
 
 
-def _medium(props: Any, model: str) -> Medium:
+def _field(props: Any, model: str) -> MediumField:
     """The medium the properties describe: a database material, an artist's albedo and mean free path, or
-    coefficients — exactly one of them."""
+    coefficients — exactly one of them; each value a constant or a texture."""
     given = [name for name, keys in (("material", ("material",)), ("albedo and mfp", ("albedo", "mfp")),
                                      ("sigma_s and sigma_a", ("sigma_s", "sigma_a"))) if any(k in props for k in keys)]
     if len(given) > 1:
         raise ScatterLabError(f"bssrdf material: give one of a material name, albedo and mfp, or sigma_s and "
                               f"sigma_a — not {' and '.join(given)}")
-    if "albedo" in props or "mfp" in props:
-        from scatterlab.bssrdf.inversion import artist_medium
-
-        try:
-            albedo, path = (np.array(props.get(k), dtype=float) for k in ("albedo", "mfp"))
-            g = np.array(props.get("g", 0.0), dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ScatterLabError(f"bssrdf material: albedo and mfp must be RGB values ({exc})") from None
-        return artist_medium(albedo, path, model=model, eta=float(props.get("eta", 1.3)), g=g)
+    eta = float(props.get("eta", 1.3))
+    finite_in_range("bssrdf material: eta", eta, 1.0, 4.0)
     if "material" in props:
         from scatterlab.materials.measured import material
 
         if any(key in props for key in ("sigma_s", "sigma_a", "g", "eta")):
             raise ScatterLabError("bssrdf material: give a material name or sigma_s, sigma_a, g and eta, not both")
-        return material(str(props["material"])).medium(float(props.get("scale", 1.0)))
-    try:
-        values = {key: np.array(props.get(key), dtype=float) for key in ("sigma_s", "sigma_a", "g")}
-        return Medium(values["sigma_s"], values["sigma_a"], values["g"], float(props.get("eta", 1.3)))
-    except (TypeError, ValueError) as exc:
-        raise ScatterLabError(f"bssrdf material: sigma_s, sigma_a and g must be RGB values ({exc})") from None
+        medium = material(str(props["material"])).medium(float(props.get("scale", 1.0)))
+        values = {"sigma_s": medium.sigma_s, "sigma_a": medium.sigma_a, "g": medium.g}
+        return MediumField("coefficients", {k: Value(k, v) for k, v in values.items()}, model, medium.eta)
+    kind, keys = ("artist", ("albedo", "mfp")) if "albedo" in props or "mfp" in props else \
+        ("coefficients", ("sigma_s", "sigma_a"))
+    missing = [key for key in keys if key not in props]
+    if missing:
+        raise ScatterLabError(f"bssrdf material: give {' and '.join(keys)} (missing {', '.join(missing)})")
+    values = {key: _value(props, key) for key in keys}
+    values["g"] = _value(props, "g") if "g" in props else Value("g", 0.0)
+    return MediumField(kind, values, model, eta)
 
+
+def _value(props: Any, key: str) -> Value:
+    """A property as a constant or a texture (a ``<spectrum>`` becomes one, so spectral variants keep its shape)."""
+    if props.type(key) == mi.Properties.Type.Spectrum:
+        return Value(key, props.get_unbounded_texture(key))
+    return Value(key, props.get(key))

@@ -46,18 +46,40 @@ def drjit_parameters(params: SimpleNamespace) -> SimpleNamespace:
 
 
 class ModelEvaluator:
-    """S_d(xᵢ, ωᵢ; xₒ) of ``model`` for ``medium``, with its parameters converted to Dr.Jit once."""
+    """S_d(xᵢ, ωᵢ; xₒ) of ``model`` for a medium: a constant :class:`~scatterlab.bssrdf.medium.Medium` (its
+    parameters converted to Dr.Jit once) or a :class:`~scatterlab.render.sss.coefficients.MediumField`
+    (textures, spectra: parameters per lane from the exit point's medium, :meth:`at`)."""
 
-    def __init__(self, medium: Medium, model: str) -> None:
-        self.medium = medium
-        self.eta = medium.eta
+    def __init__(self, medium: Medium | Any, model: str) -> None:
+        self.field = None if isinstance(medium, Medium) else medium
+        self.medium = medium if self.field is None else medium.representative
+        self.eta = self.medium.eta
+        self._name = model
         self._model = MODELS[model]
-        with np.errstate(divide="ignore", invalid="ignore"):  # α′ = 0 makes d_e infinite: masked below
-            self._params = drjit_parameters(PARAMETERS[model](medium))
-        self._scatters = mi.Color3f(*(float(a > 0) for a in np.asarray(medium.reduced_albedo)))
         self._ops = drjit_ops()
+        self.constant: Profile | None = None  # the one profile of a constant medium
+        if self.field is None or self.field.constant:
+            with np.errstate(divide="ignore", invalid="ignore"):  # α′ = 0 makes d_e infinite: masked below
+                params = drjit_parameters(PARAMETERS[model](self.medium))
+            scatters = mi.Color3f(*(float(a > 0) for a in np.asarray(self.medium.reduced_albedo))) > 0
+            self.constant = Profile(self._model, self.medium, params, scatters, self._ops)
+
+    def at(self, si: Any, active: Any = True) -> Profile:
+        """The profile for exit points ``si``: their medium (texel, wavelengths) with the model's parameters."""
+        if self.constant is not None:
+            return self.constant
+        lanes = self.field.at(si, active)
+        return Profile(self._model, lanes, PARAMETERS[self._name](lanes), lanes.reduced_albedo > 0, self._ops)
+
+
+class Profile:
+    """S_d for one set of exit points; 0 in a band (or wavelength) that does not scatter."""
+
+    def __init__(self, model: Any, medium: Any, params: SimpleNamespace, scatters: Any, ops: SimpleNamespace) -> None:
+        self._model, self._medium, self._params, self._scatters, self._ops = model, medium, params, scatters, ops
+        self.eta = medium.eta
 
     def __call__(self, xi: Any, ni: Any, wi: Any, xo: Any, no: Any) -> Any:
-        """S_d in m⁻² sr⁻¹ (no Fresnel factors; ωᵢ points away from the surface); 0 in a band that does not scatter."""
-        value = self._model(self.medium, xi, ni, wi, xo, no, ops=self._ops, params=self._params)
-        return dr.select(self._scatters > 0, value, 0.0)
+        """S_d in m⁻² sr⁻¹ (no Fresnel factors; ωᵢ points away from the surface)."""
+        value = self._model(self._medium, xi, ni, wi, xo, no, ops=self._ops, params=self._params)
+        return mi.Spectrum(dr.select(self._scatters, value, 0.0))

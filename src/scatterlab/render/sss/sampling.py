@@ -77,12 +77,15 @@ def pick_channel(u: Any) -> tuple[Any, Any]:
     return channel, scaled - mi.Float(channel)
 
 
-def surface_point(p: Any, n: Any) -> Any:
-    """An Interaction3f at p with normal n, for light sampling and ray offsets."""
+def surface_point(p: Any, n: Any, wavelengths: Any = None) -> Any:
+    """An Interaction3f at p with normal n, for light sampling and ray offsets; in spectral variants it
+    carries the path's ``wavelengths`` (emitters are evaluated, and spawned rays continue, at them)."""
     it = dr.zeros(mi.Interaction3f)
     it.p = p
     it.n = n
     it.t = 0.0
+    if wavelengths is not None:
+        it.wavelengths = wavelengths
     return it
 
 
@@ -97,15 +100,16 @@ def power_heuristic(a: Any, b: Any) -> Any:
     return dr.detach(dr.select(a > 0, a2 / (a2 + dr.square(b)), 0.0))
 
 
-def incident_light(scene: Any, p: Any, n: Any, eta: float, sample: Any, active: Any) -> tuple[Any, Any]:
-    """(ωᵢ, w F_t(ωᵢ) L_i (n·ωᵢ)/pdf(ωᵢ)): one light sample with a shadow ray at xᵢ.
+def incident_light(scene: Any, point: Any, eta: float, sample: Any, active: Any) -> tuple[Any, Any]:
+    """(ωᵢ, w F_t(ωᵢ) L_i (n·ωᵢ)/pdf(ωᵢ)): one light sample with a shadow ray at xᵢ (``point``, an
+    Interaction3f from :func:`surface_point`).
 
     F_t is the Fresnel transmittance into the medium of relative index η (Jensen et al. 2001,
     Eq. 9's incoming factor); w the power-heuristic weight against the cosine-distributed
     continuation (:func:`cosine_direction`), 1 for delta lights.
     """
-    ds, weight = scene.sample_emitter_direction(surface_point(p, n), sample, True, active)
-    cos_theta = dr.dot(ds.d, n)
+    ds, weight = scene.sample_emitter_direction(point, sample, True, active)
+    cos_theta = dr.dot(ds.d, point.n)
     lit = active & (ds.pdf > 0) & (cos_theta > 0)
     transmittance = fresnel_transmittance(cos_theta, eta)
     mis = dr.select(ds.delta, 1.0, power_heuristic(ds.pdf, cos_theta * dr.inv_pi))

@@ -20,12 +20,12 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from scatterlab.render.sss.model import ModelEvaluator
+from scatterlab.render.sss.model import Profile
 from scatterlab.render.sss.sampling import RadiusSampler, fresnel_transmittance, seeded_rng
 from scatterlab.render.sss_maps.views import OrthographicView, capture, rays_from
 
 
-def scattered_radiosity(xo: Any, no: Any, lights: list, model: ModelEvaluator, radius: RadiusSampler,
+def scattered_radiosity(xo: Any, no: Any, lights: list, model: Profile, radius: RadiusSampler,
                         samples_per_band: int, rng: Any) -> Any:
     """B_N(xₒ) of Eq. 9 with 3N samples (N per band, balance heuristic), summed over ``lights``."""
     total = mi.Spectrum(0.0)
@@ -35,7 +35,7 @@ def scattered_radiosity(xo: Any, no: Any, lights: list, model: ModelEvaluator, r
 
 
 @dr.syntax
-def _radiosity_loop(xo: Any, no: Any, lights: list, model: ModelEvaluator, radius: RadiusSampler, rng: Any,
+def _radiosity_loop(xo: Any, no: Any, lights: list, model: Profile, radius: RadiusSampler, rng: Any,
                     total: Any, j: Any, count: int) -> Any:
     while j < count:
         channel = j % 3
@@ -46,7 +46,7 @@ def _radiosity_loop(xo: Any, no: Any, lights: list, model: ModelEvaluator, radiu
     return total
 
 
-def _light_samples(xo: Any, no: Any, lights: list, model: ModelEvaluator, r: Any, alpha: Any, density: Any) -> Any:
+def _light_samples(xo: Any, no: Any, lights: list, model: Profile, r: Any, alpha: Any, density: Any) -> Any:
     """Σ over lights of π S_d F_t(ωᵢ) scale / p(r, α) for one radial sample."""
     total = mi.Spectrum(0.0)
     for light in lights:
@@ -84,7 +84,7 @@ class RadiosityMaps:
         self.latest = dr.zeros(mi.Color3f, self.size)
         self.frames = 0
 
-    def update(self, lights: list, model: ModelEvaluator, radius: RadiusSampler, samples_per_band: int,
+    def update(self, lights: list, model: Profile, radius: RadiusSampler, samples_per_band: int,
                seed: int) -> None:
         """One frame: N samples per band at every texel; seeds from the texel, map and frame (paper III §3.2)."""
         texels = self._texels

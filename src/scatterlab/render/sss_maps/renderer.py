@@ -94,8 +94,11 @@ class MapsRenderer(ProgressiveRenderer):
             raise ScatterLabError(f"the maps method renders one translucent object; the scene has {len(shapes)}")
         self.shape = shapes[0]
         material = self.shape.bsdf()
+        if not material.field.constant:
+            raise ScatterLabError("the maps method renders constant RGB media; a textured or spectral bssrdf "
+                                  "material renders with sss_reference")
         self.medium = material.medium
-        self.model = ModelEvaluator(material.medium, material.model)
+        self.model = ModelEvaluator(material.medium, material.model).constant
         self.object_scene = mi.load_dict({"type": "scene", "object": self.shape})
         self._object_changed()
 
