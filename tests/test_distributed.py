@@ -123,7 +123,8 @@ def test_ray_sweep_equals_the_serial_one_bit_for_bit_and_survives_a_killed_worke
         threading.Thread(target=kill_one_when_busy, daemon=True).start()
         distributed = run_sweep(tasks, ResultStore(tmp_path / "ray"), executor, progress=False)
         assert killed.is_set()
-        assert (distributed["rendered"], distributed["failed"], distributed["engine"]) == (len(tasks), 0, "ray")
+        assert (distributed["rendered"], distributed["failed"], distributed["engine"]) == (len(tasks), 0, "ray"), \
+            distributed.get("failures")
         assert distributed["retried"] >= 1  # the killed worker's task went to a live one
         again = run_sweep(tasks, ResultStore(tmp_path / "ray"), executor, progress=False)
         assert again["rendered"] == 0 and again["skipped"] == len(tasks)

@@ -57,6 +57,25 @@ def test_registration_follows_the_users_variant_and_needs_one():
     assert result.stdout.split() == ["llvm_ad_rgb", "VolpathMNEE"]
 
 
+def test_register_again_after_switching_variants_renders_in_each():
+    """RGB → spectral → RGB in one process: the plugin classes follow the variant, and the RGB image returns."""
+    code = """
+import numpy as np, mitsuba as mi
+means = []
+for variant in ("llvm_ad_rgb", "llvm_ad_spectral", "llvm_ad_rgb"):
+    mi.set_variant(variant)
+    import scatterlab.mitsuba
+    scatterlab.mitsuba.register()
+    scene = mi.load_file("examples/translucent_marble.xml", spp="2", width="16", height="12")
+    means.append(float(np.asarray(mi.render(scene, seed=1)).mean()))
+print(*means)
+"""
+    result = _run(code)
+    assert result.returncode == 0, result.stderr[-2000:]
+    rgb, spectral, rgb_again = (float(v) for v in result.stdout.split())
+    assert rgb == rgb_again and spectral > 0.05 and spectral != rgb
+
+
 def test_a_database_material_by_name_is_the_explicit_coefficients():
     from scatterlab.materials.measured import material
     from scatterlab.render.plugins import register

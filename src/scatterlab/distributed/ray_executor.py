@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import collections
 import os
-from typing import Iterator, Sequence
+from typing import Any, Iterator, Sequence
 
 from scatterlab.distributed.tasks import RenderTask
 from scatterlab.distributed.worker import MIN_THREADS
@@ -66,28 +66,52 @@ class RayExecutor:
         attempts: collections.Counter = collections.Counter()
         idle = list(self.actors)
         running: dict = {}
+        recovering: dict = {}  # a ping of each worker that died under a task: it takes tasks again once it answers
         while (pending or running) and not stop.requested:
             while idle and pending:
                 worker, task = idle.pop(), pending.popleft()
                 running[worker.run.remote(task.to_json())] = (task, worker)
-            done, _ = ray.wait(list(running), num_returns=1, timeout=POLL_S)
+            if pending and not (idle or running or recovering):
+                for task in pending:
+                    yield task, ScatterLabError(f"{task.label}: every worker died for good")
+                break
+            done, _ = ray.wait(list(running) + list(recovering), num_returns=1, timeout=POLL_S)
             for ref in done:
+                if ref in recovering:
+                    self._recovered(ref, recovering, idle)
+                    continue
                 task, worker = running.pop(ref)
-                idle.append(worker)
                 try:
                     result = ray.get(ref)
-                except ray.exceptions.RayActorError as exc:  # the worker died under the task
+                except ray.exceptions.RayActorError as exc:  # the worker died under the task: Ray restarts it
+                    recovering[worker.identity.remote()] = worker
                     attempts[task.key] += 1
                     if attempts[task.key] < MAX_ATTEMPTS:
-                        pending.appendleft(task)
+                        pending.appendleft(task)  # to the next idle worker, not back to the restarting one
                         self.retried += 1
                         continue
                     result = ScatterLabError(f"{task.label}: its worker died {MAX_ATTEMPTS} times ({exc})")
                 except ray.exceptions.RayTaskError as exc:
+                    idle.append(worker)
                     result = exc.cause if isinstance(exc.cause, Exception) else exc
+                else:
+                    idle.append(worker)
                 yield task, result
         if stop.requested:
             self.close()
+
+    def _recovered(self, ping: Any, recovering: dict, idle: list) -> None:
+        """A restarting worker's ping came back: idle again if it answered, pinged again while Ray still
+        restarts it, dropped once it is dead for good (its restarts spent)."""
+        worker = recovering.pop(ping)
+        try:
+            self.ray.get(ping)
+        except self.ray.exceptions.ActorUnavailableError:
+            recovering[worker.identity.remote()] = worker
+        except self.ray.exceptions.RayActorError:
+            return
+        else:
+            idle.append(worker)
 
     def close(self) -> None:
         for actor in self.actors:

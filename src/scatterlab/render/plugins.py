@@ -18,6 +18,7 @@ variant they set themselves.
 
 from __future__ import annotations
 
+import importlib
 from types import ModuleType
 
 from scatterlab.errors import ScatterLabError
@@ -57,19 +58,32 @@ def register_current() -> ModuleType:
     return _register_all(mi)
 
 
-def _register_all(mi: ModuleType) -> ModuleType:
-    if mi.variant() in _registered:
-        return mi
-    from scatterlab.render.integrators.volpath_mnee import VolpathMNEE
-    from scatterlab.render.merl.bsdf import MerlBSDF
-    from scatterlab.render.sss.integrator import SSSReference
-    from scatterlab.render.sss.material import BSSRDFMaterial
-    from scatterlab.render.sss_maps.integrator import SSSMaps
+#: The modules whose classes derive from Mitsuba's plugin bases, in import order (the material before
+#: the integrator that imports it).
+PLUGIN_MODULES = ("scatterlab.render.integrators.volpath_mnee", "scatterlab.render.merl.bsdf",
+                  "scatterlab.render.sss.material", "scatterlab.render.sss.integrator",
+                  "scatterlab.render.sss_maps.integrator")
+_classes_variant: list[str] = []  # the variant the plugin classes were last defined under
 
-    mi.register_integrator("volpath_mnee", lambda props: VolpathMNEE(props))
-    mi.register_integrator(INTEGRATOR_PLUGIN, lambda props: SSSReference(props))
-    mi.register_integrator("sss_maps", lambda props: SSSMaps(props))
-    mi.register_bsdf(MATERIAL_PLUGIN, lambda props: BSSRDFMaterial(props))
-    mi.register_bsdf(MERL_PLUGIN, lambda props: MerlBSDF(props))
+
+def _plugin_modules(variant: str) -> list[ModuleType]:
+    """The plugin modules, their classes defined for ``variant``: a class statement binds Mitsuba's base class
+    of the variant current when it runs, so after a switch of variants the modules run again."""
+    modules = [importlib.import_module(name) for name in PLUGIN_MODULES]
+    if _classes_variant and _classes_variant[0] != variant:
+        modules = [importlib.reload(module) for module in modules]
+    _classes_variant[:] = [variant]
+    return modules
+
+
+def _register_all(mi: ModuleType) -> ModuleType:
+    if mi.variant() in _registered and _classes_variant == [mi.variant()]:
+        return mi
+    volpath_mnee, merl, material, integrator, maps = _plugin_modules(mi.variant())
+    mi.register_integrator("volpath_mnee", lambda props: volpath_mnee.VolpathMNEE(props))
+    mi.register_integrator(INTEGRATOR_PLUGIN, lambda props: integrator.SSSReference(props))
+    mi.register_integrator("sss_maps", lambda props: maps.SSSMaps(props))
+    mi.register_bsdf(MATERIAL_PLUGIN, lambda props: material.BSSRDFMaterial(props))
+    mi.register_bsdf(MERL_PLUGIN, lambda props: merl.MerlBSDF(props))
     _registered.add(mi.variant())
     return mi
