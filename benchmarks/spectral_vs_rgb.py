@@ -66,10 +66,10 @@ D65 = np.array([0.3127, 0.3290])
 EQUAL_ENERGY = np.array([1 / 3, 1 / 3])
 
 
-def lab(rgb: np.ndarray, space: str) -> np.ndarray:
-    """CIELAB (white D65, Y = 1) of a linear colour: ScatterLab's working RGB (an RGB render) or Mitsuba's
-    linear sRGB of a spectral render under equal-energy light; each white is adapted to D65 (Bradford), as
-    the display does, so both lights show white."""
+def adapted_xyz(rgb: np.ndarray, space: str) -> np.ndarray:
+    """CIE XYZ, white adapted to D65 (Bradford), of a linear colour: ScatterLab's working RGB (an RGB render)
+    or Mitsuba's linear sRGB of a spectral render under equal-energy light — as the display adapts them, so
+    both lights show white."""
     import colour
 
     from scatterlab.color.display import working_to_xyz, working_white_xy
@@ -78,9 +78,15 @@ def lab(rgb: np.ndarray, space: str) -> np.ndarray:
         xyz, white = working_to_xyz(np.asarray(rgb, float)), working_white_xy()
     else:
         xyz, white = colour.sRGB_to_XYZ(np.asarray(rgb, float), apply_cctf_decoding=False), EQUAL_ENERGY
-    adapted = colour.chromatic_adaptation(xyz, colour.xy_to_XYZ(white), colour.xy_to_XYZ(D65), method="Von Kries",
-                                          transform="Bradford")
-    return colour.XYZ_to_Lab(adapted, D65)
+    return colour.chromatic_adaptation(xyz, colour.xy_to_XYZ(white), colour.xy_to_XYZ(D65), method="Von Kries",
+                                       transform="Bradford")
+
+
+def lab(rgb: np.ndarray, space: str) -> np.ndarray:
+    """CIELAB (white D65, Y = 1) of a linear colour in ``space`` (see :func:`adapted_xyz`)."""
+    import colour
+
+    return colour.XYZ_to_Lab(adapted_xyz(rgb, space), D65)
 
 
 def delta_e00(a: np.ndarray, a_space: str, b: np.ndarray, b_space: str) -> float:
@@ -112,10 +118,8 @@ def _figure(rgb: dict, spectral: dict) -> None:
     from scatterlab.color.display import working_to_srgb
 
     def spectral_display(image):
-        xyz = colour.sRGB_to_XYZ(np.asarray(image, float), apply_cctf_decoding=False)
-        adapted = colour.chromatic_adaptation(xyz, colour.xy_to_XYZ(EQUAL_ENERGY), colour.xy_to_XYZ(D65),
-                                              method="Von Kries", transform="Bradford")
-        return colour.cctf_encoding(np.clip(colour.XYZ_to_sRGB(adapted, apply_cctf_encoding=False), 0, 1))
+        linear = colour.XYZ_to_sRGB(adapted_xyz(image, "srgb"), apply_cctf_encoding=False)
+        return colour.cctf_encoding(np.clip(linear, 0, 1))
 
     rows = [np.concatenate([working_to_srgb(np.asarray(rgb[k]["image"])), spectral_display(spectral[k]["image"])],
                            axis=1) for k in rgb]

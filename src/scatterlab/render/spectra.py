@@ -18,9 +18,9 @@ import mitsuba as mi
 from scatterlab.render.backend import is_spectral
 
 
-@lru_cache(maxsize=4)
-def _primary_coefficients(variant: str) -> tuple:
-    """sRGB-model coefficients of the three primaries (one table per variant)."""
+@lru_cache(maxsize=1)
+def _primary_coefficients() -> tuple:
+    """sRGB-model coefficients of the three primaries (Mitsuba's table is the same in every variant)."""
     return tuple(tuple(float(c) for c in mi.srgb_model_fetch(mi.ScalarColor3f(*primary)))
                  for primary in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)))
 
@@ -30,6 +30,6 @@ def spectrum_from_rgb(rgb: Any, wavelengths: Any) -> Any:
     if not is_spectral():
         return mi.Spectrum(rgb)
     basis = [mi.Spectrum(mi.srgb_model_eval(mi.Vector3f(*c), wavelengths))
-             for c in _primary_coefficients(mi.variant())]
+             for c in _primary_coefficients()]
     total = basis[0] + basis[1] + basis[2]
     return (rgb[0] * basis[0] + rgb[1] * basis[1] + rgb[2] * basis[2]) / dr.maximum(total, 1e-8)

@@ -122,7 +122,7 @@ class MediumField:
 
     def __post_init__(self) -> None:
         self.representative = self._representative()
-        if self.kind == "artist":
+        if self.kind == "artist" and not self.constant:  # the constant path uses the representative medium
             low, high, table = kernel_table(self.model, self.eta)
             self._low, self._high, self._nodes = low, high, len(table)
             self._table = mi.Float(table)
@@ -163,6 +163,5 @@ class MediumField:
             sigma_s, sigma_a = flat.sigma_s.reshape(texels, 3), flat.sigma_a.reshape(texels, 3)
         else:
             sigma_s, sigma_a = s["sigma_s"], s["sigma_a"]
-            for t in range(texels):
-                Medium(sigma_s[t], sigma_a[t], s["g"][t], self.eta)  # raises on an invalid texel
+            Medium(sigma_s.ravel(), sigma_a.ravel(), s["g"].ravel(), self.eta)  # raises on any invalid texel
         return Medium(np.median(sigma_s, axis=0), np.median(sigma_a, axis=0), np.median(s["g"], axis=0), self.eta)

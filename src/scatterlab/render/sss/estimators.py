@@ -122,10 +122,12 @@ class ProbeEstimator(Estimator):
     """Probe rays along three axes, per-band radii, every hit weighted by the balance heuristic."""
 
     @dr.syntax
-    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any, light: bool = True) -> Any:
-        """As :meth:`Estimator.estimate`; ``light=False`` skips the light samples (continuation only)."""
+    def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any, light: bool = True,
+                 profile: Profile | None = None) -> Any:
+        """As :meth:`Estimator.estimate`; ``light=False`` skips the light samples (continuation only), and a
+        caller that has the exit point's ``profile`` already passes it."""
         xo, no = si.p, si.sh_frame.n
-        profile = self.model.at(si, active)
+        profile = self.model.at(si, active) if profile is None else profile
         frame = mi.Frame3f(no)
         u_axis = sampler.next_1d(active)
         normal_axis = u_axis < AXIS_PROBABILITIES[0]
@@ -225,7 +227,8 @@ class ThesisEstimator(ProbeEstimator):
             value = profile(xi, ni, wi, xo, no) * flux * weight
             total += dr.select(weight > 0, value, 0.0)
             j += 1
-        return total / self.count, ProbeEstimator.estimate(self, scene, sampler, si, viewer, active, light=False)[1]
+        continuation = ProbeEstimator.estimate(self, scene, sampler, si, viewer, active, light=False, profile=profile)[1]
+        return total / self.count, continuation
 
     def _inclusion_weight(self, sampler: Any, xo: Any, xi: Any, active: Any) -> Any:
         """V(ξ, e^{−σ̄tr r}) e^{σ̄tr r}: 1/P with probability P (thesis note), or 1 without inclusion."""

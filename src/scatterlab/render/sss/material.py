@@ -14,7 +14,6 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
-from scatterlab._validate import finite_in_range
 from scatterlab.bssrdf.dipoles import MODELS
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.sss.coefficients import MediumField, Value
@@ -94,8 +93,7 @@ def _field(props: Any, model: str) -> MediumField:
     if len(given) > 1:
         raise ScatterLabError(f"bssrdf material: give one of a material name, albedo and mfp, or sigma_s and "
                               f"sigma_a — not {' and '.join(given)}")
-    eta = float(props.get("eta", 1.3))
-    finite_in_range("bssrdf material: eta", eta, 1.0, 4.0)
+    eta = float(props.get("eta", 1.3))  # checked by the field's medium
     if "material" in props:
         from scatterlab.materials.measured import material
 
