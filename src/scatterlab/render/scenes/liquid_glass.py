@@ -463,15 +463,16 @@ def _liquid_medium(mi, optics: SceneOptics):
 
     if not is_spectral():
         return homogeneous_medium(mi, optics.liquid.sigma_s_per_m, optics.liquid.sigma_a_per_m, optics.liquid_g)
-    spectral = _spectra(optics)
+    spectral = _spectra(optics.liquid_spectral)
     return homogeneous_medium(mi, spectral.sigma_s_per_m, spectral.sigma_a_per_m, optics.liquid_g,
                               wavelength_nm=spectral.wavelength_nm)
 
 
-def _spectra(optics: SceneOptics) -> SpectralOptics:
-    if optics.liquid_spectral is None:
+def _spectra(spectral: SpectralOptics | None) -> SpectralOptics:
+    """The liquid's spectra, which a spectral variant's scene needs (to load it, and to update it)."""
+    if spectral is None:
         raise ScatterLabError("a spectral variant renders the liquid's spectra; these optics carry RGB values only")
-    return optics.liquid_spectral
+    return spectral
 
 
 def _set_spectral_medium(mi, params, prefix: str, spectral: SpectralOptics) -> None:
@@ -514,9 +515,7 @@ def update_liquid(scene: Any, liquid: RGBOptics, *, spectral: SpectralOptics | N
     mi = mitsuba()
     params = mi.traverse(scene)
     if is_spectral():
-        if spectral is None:
-            raise ScatterLabError("a spectral variant's liquid is updated from its spectra (spectral=…)")
-        _set_spectral_medium(mi, params, LIQUID_MEDIUM, spectral)
+        _set_spectral_medium(mi, params, LIQUID_MEDIUM, _spectra(spectral))
     else:
         _set_medium(mi, params, LIQUID_MEDIUM, liquid.sigma_s_per_m, liquid.sigma_a_per_m)
     params[f"{LIQUID_MEDIUM}.phase_function.g"] = _opaque(mi, float(np.mean(liquid.g)))
