@@ -1,8 +1,10 @@
 """Paper IV's Table 1 on this machine: stable ray tracing's per-phase time against supersampling.
 
 The hairball with an orbiting camera; SRT at d_target = 1, 2, 4 (d_tolerance = 1) against
-supersampling at 1–6 spp, measured in the same run (first frames skipped as warm-up).
-Prints JSON lines, then a table with ratios to supersampling at the same samples per pixel.
+fixed-pattern supersampling at 1–6 spp, measured in the same run after a warm-up run that
+compiles the kernels. Prints JSON lines, then Table 1's columns (SRT's verification and shading
+together, as in the paper), each phase's share of SRT's total, and the ratio to supersampling
+at the same samples per pixel.
 
     python benchmarks/stable_rt.py [--width 192 --height 144 --frames 8]
 """
@@ -28,9 +30,9 @@ def main() -> None:
     run(warm, "srt")  # compile the ray-casting kernels once
     rows = []
     for spp in range(1, 7):
-        result = run(sequence, "supersampling", spp=spp)
+        result = run(sequence, "supersampling", spp=spp, jitter=False)
         rows.append({"benchmark": "stable_rt", "technique": "supersampling", "spp": spp, "ms_per_frame": result.ms_per_frame,
-                     "width": args.width, "height": args.height})
+                     "phases_ms": result.phases_ms, "width": args.width, "height": args.height})
         print(json.dumps(rows[-1]), flush=True)
     for density in (1, 2, 4):
         result = run(sequence, "srt", target_density=float(density), tolerance=1.0)
@@ -38,17 +40,19 @@ def main() -> None:
                      "phases_ms": result.phases_ms, "width": args.width, "height": args.height})
         print(json.dumps(rows[-1]), flush=True)
     baseline = {r["spp"]: r["ms_per_frame"] for r in rows if r["technique"] == "supersampling"}
-    print(f"\n{'technique':28} {'reproj':>8} {'analysis':>9} {'verify':>8} {'shade':>7} {'recon':>7} {'total':>8} {'vs SS':>7}",
-          file=sys.stderr)
+    print(f"\n{'technique':26} {'reproj':>7} {'analysis':>8} {'verif/shade':>11} {'recon':>7} {'total':>8} {'vs SS':>6}"
+          f"   shares (reproj / analysis / verif+shade / recon)", file=sys.stderr)
     for r in rows:
+        p = r["phases_ms"]
+        cells = [p.get("reprojection"), p.get("analysis"), p.get("verification", 0.0) + p.get("shading", 0.0),
+                 p.get("reconstruction")]
+        text = " ".join(f"{v:{w}.1f}" if v is not None else " " * w for v, w in zip(cells, (7, 8, 11, 7)))
         if r["technique"] == "supersampling":
-            print(f"{'supersampling, ' + str(r['spp']) + ' spp':28} {'':>8} {'':>9} {'':>8} {'':>7} {'':>7} "
-                  f"{r['ms_per_frame']:8.1f}", file=sys.stderr)
+            print(f"{'supersampling, ' + str(r['spp']) + ' spp':26} {text} {r['ms_per_frame']:8.1f}", file=sys.stderr)
         else:
-            p = r["phases_ms"]
-            print(f"{'stable, d_target = ' + str(r['d_target']):28} {p['reprojection']:8.1f} {p['analysis']:9.1f} "
-                  f"{p['verification']:8.1f} {p['shading']:7.1f} {p['reconstruction']:7.1f} {r['ms_per_frame']:8.1f} "
-                  f"{r['ms_per_frame'] / baseline[r['d_target']]:6.2f}×", file=sys.stderr)
+            shares = " / ".join(f"{100 * v / r['ms_per_frame']:.0f} %" for v in cells)
+            print(f"{'stable, d_target = ' + str(r['d_target']):26} {text} {r['ms_per_frame']:8.1f} "
+                  f"{r['ms_per_frame'] / baseline[r['d_target']]:5.2f}×   {shares}", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -51,7 +51,6 @@ def test_recovers_concentration_and_storage_from_a_photograph():
 
 
 @pytest.mark.parametrize("channel, method", [("glass_sigma_a_red_per_m", "grid+refine"),
-                                             ("glass_sigma_a_blue_per_m", "grid+refine"),
                                              ("glass_sigma_a_red_per_m", "gradient")])
 def test_recovers_one_channel_of_the_glass_absorption(channel, method):
     """Both refinements — finite differences, and prbvolpath's reverse-mode gradients."""

@@ -1,4 +1,4 @@
-"""``scatterlab stable run|compare``: outputs, JSON and bad input."""
+"""``scatterlab stable run|compare|figure5``: outputs, JSON and bad input."""
 
 import json
 
@@ -15,10 +15,44 @@ def test_run_writes_frames_video_and_metrics(cli, tmp_path):
     assert code == 0, err
     metrics = json.loads(stdout)
     assert set(metrics) == {"technique", "temporal_error", "rmse", "flip", "cpbd", "blur_effect", "ms_per_frame", "phases_ms"}
-    assert set(metrics["phases_ms"]) == {"reprojection", "analysis", "verification", "shading", "reconstruction"}
+    assert set(metrics["phases_ms"]) == {"reprojection", "analysis", "verification", "shading", "reconstruction", "temporal"}
     assert len(list(out.glob("srt-*.png"))) == 4 and (out / "srt.mp4").stat().st_size > 0
     assert (out / "flicker.png").read_bytes()[:4] == b"\x89PNG"
     assert json.loads((out / "metrics.json").read_text()) == metrics
+
+
+def test_temporal_integration_without_a_value_takes_the_papers_alpha(monkeypatch, cli, tmp_path):
+    """α = 0.25 for SRT (paper IV §6), 0.1 for supersampling; an explicit value wins."""
+    from scatterlab.stable import runner
+
+    seen = []
+    real_run = runner.run
+    monkeypatch.setattr(runner, "run", lambda *a, **k: seen.append(k["temporal_alpha"]) or real_run(*a, **k))
+    for technique, value in (("srt", []), ("supersampling", []), ("srt", ["0.5"])):
+        code, _, err = cli("stable", "run", "--technique", technique, "--temporal-integration", *value, *SMALL,
+                           "--out", str(tmp_path / f"{technique}{len(value)}"))
+        assert code == 0, err
+    assert seen == [0.25, 0.1, 0.5]
+
+
+def test_figure5_writes_the_papers_set_ups_tables_and_json(cli, tmp_path):
+    out = tmp_path / "fig5"
+    code, stdout, err = cli("stable", "figure5", *SMALL, "--setups", "ss4", "ss4_taa", "srt2_ti", "--out", str(out),
+                            "--json")
+    assert code == 0, err
+    rows = json.loads(stdout)
+    assert [r["technique"] for r in rows] == ["ss4", "ss4_taa", "srt2_ti"]
+    for row in rows:
+        assert {"technique", "temporal_error", "cpbd", "blur_effect", "rmse", "ms_per_frame", "phases_ms"} <= set(row)
+        assert 0 <= row["cpbd"] <= 1 and row["ms_per_frame"] > 0
+    assert set(rows[2]["phases_ms"]) == {"reprojection", "analysis", "verification", "shading", "reconstruction",
+                                         "temporal"}
+    assert set(rows[1]["phases_ms"]) == {"shading", "reconstruction", "temporal"}
+    tables = (out / "tables.md").read_text()
+    assert "## Figure 5" in tables and "## Table 1" in tables and "Stable ray tracing, 2 spp + TI" in tables
+    assert len(list(out.glob("srt2_ti-*.png"))) == 4 and (out / "figure5.mp4").stat().st_size > 0
+    assert (out / "still.png").read_bytes()[:4] == b"\x89PNG"
+    assert json.loads((out / "metrics.json").read_text()) == rows
 
 
 def test_compare_runs_every_technique(cli, tmp_path):
@@ -32,7 +66,8 @@ def test_compare_runs_every_technique(cli, tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["--technique", "bilateral"], "invalid choice"), (["--frames", "1"], "[2, "), (["--scene", "sponza"], "invalid choice"),
-    (["--target-density", "0"], "[0.25, 16]"),
+    (["--target-density", "0"], "[0.25, 16]"), (["--clamp", "box"], "invalid choice"),
+    (["--history", "lanczos"], "invalid choice"),
 ])
 def test_bad_input(cli, tmp_path, args, message):
     code, out, err = cli("stable", "run", *args, "--out", str(tmp_path / "x"))
@@ -50,3 +85,8 @@ def test_every_scene_runs(cli, tmp_path, scene):
     code, stdout, err = cli("stable", "run", "--scene", scene, *SMALL, "--out", str(tmp_path / scene), "--json")
     assert code == 0, err
     assert json.loads(stdout)["temporal_error"] >= 0
+
+
+def test_figure5_refuses_an_unknown_set_up(cli, tmp_path):
+    code, _, err = cli("stable", "figure5", "--setups", "ss8", "--out", str(tmp_path / "x"))
+    assert code == 2 and "invalid choice" in err

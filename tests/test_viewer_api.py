@@ -12,6 +12,9 @@ from scatterlab.render.scenes.liquid_glass import LiquidGlassScene
 from scatterlab.viewer.server import Viewer
 from scatterlab.viewer.state import ViewState
 
+#: Upper bound of a wait for the server (a guard against hangs, generous for a slow shared 2-core CI machine).
+WAIT_S = 180
+
 pytestmark = pytest.mark.slow
 W, H = 32, 24
 
@@ -21,7 +24,7 @@ async def _client(aiohttp_client, token=None):
     return viewer, await aiohttp_client(viewer.app())
 
 
-async def _frames(ws, count, timeout=60.0):
+async def _frames(ws, count, timeout=WAIT_S):
     """Collect ``count`` frame headers (each followed by its JPEG)."""
     frames = []
     async with asyncio.timeout(timeout):
@@ -54,7 +57,7 @@ async def test_page_state_and_streaming_frames(aiohttp_client):
     assert frames[-1]["spp"] > frames[0]["spp"] and frames[0]["width"] == W
     # a slider change restarts the accumulation under a new version
     await ws.send_str(json.dumps({"type": "state", "changes": {"concentration": 2.0}}))
-    async with asyncio.timeout(60):
+    async with asyncio.timeout(WAIT_S):
         while True:
             frame = (await _frames(ws, 1))[0]
             if frame["version"] == 1:
@@ -62,7 +65,7 @@ async def test_page_state_and_streaming_frames(aiohttp_client):
     assert frame["spp"] <= frames[-1]["spp"]
     # camera moves render previews at a quarter of the resolution
     await ws.send_str(json.dumps({"type": "state", "changes": {"azimuth_deg": 30.0}, "moving": True}))
-    async with asyncio.timeout(60):
+    async with asyncio.timeout(WAIT_S):
         while not (frame := (await _frames(ws, 1))[0])["preview"]:
             pass
     assert frame["width"] == W // 4
@@ -80,7 +83,7 @@ async def test_bad_websocket_messages_get_an_error_and_the_server_survives(aioht
     viewer, client = await _client(aiohttp_client)
     ws = await client.ws_connect("/ws")
     await ws.send_str(message if isinstance(message, str) else json.dumps(message))
-    async with asyncio.timeout(60):
+    async with asyncio.timeout(WAIT_S):
         while True:
             data = json.loads((await ws.receive()).data)
             if data.get("type") == "error":
@@ -125,7 +128,7 @@ async def test_liquid_menu_split_and_denoised_preview(aiohttp_client):
     assert juice["liquid"] == "juice" and "b" not in juice
     ws = await client.ws_connect("/ws")
     await ws.send_str(json.dumps({"type": "state", "changes": {"liquid": "milk"}}))
-    async with asyncio.timeout(60):
+    async with asyncio.timeout(WAIT_S):
         while (frame := (await _frames(ws, 1))[0])["version"] < 1:
             pass
     info = await (await client.get("/api/state")).json()
@@ -135,7 +138,7 @@ async def test_liquid_menu_split_and_denoised_preview(aiohttp_client):
     assert milk["title"] == "Milk" and milk["a"]["rgb"]["sigma_s_per_m"][0] > 10 * juice["a"]["rgb"]["sigma_s_per_m"][0]
     # the split shows two parameter sets; B follows A until it is on, then moves on its own
     await ws.send_str(json.dumps({"type": "state", "changes": {"split": True, "b.fat_percent": 0.1, "denoise": True}}))
-    async with asyncio.timeout(120):
+    async with asyncio.timeout(2 * WAIT_S):
         while not ((frame := (await _frames(ws, 1))[0])["split"] and frame["denoised"]):
             pass
     optics = await (await client.get("/api/optics")).json()
@@ -177,18 +180,18 @@ async def test_translucent_mode_picks_materials_moves_the_light_and_keeps_maps_o
     assert frames[-1]["map_frames"] > frames[0]["map_frames"]
     # orbiting keeps the maps: the map frame count goes on from where it was
     await ws.send_str(json.dumps({"type": "state", "changes": {"azimuth_deg": 40.0}, "moving": True}))
-    async with asyncio.timeout(60):
+    async with asyncio.timeout(WAIT_S):
         while (frame := (await _frames(ws, 1))[0])["version"] != 1:
             pass
     assert frame["kept"] == "maps" and frame["map_frames"] > frames[-1]["map_frames"]
     # a new material or light restarts them
     await ws.send_str(json.dumps({"type": "state", "changes": {"material": "ketchup", "light_azimuth_deg": -20.0}}))
-    async with asyncio.timeout(60):
+    async with asyncio.timeout(WAIT_S):
         while (frame := (await _frames(ws, 1))[0])["version"] != 2:
             pass
     assert frame["kept"] == "none" and frame["map_frames"] <= 3
     await ws.send_str(json.dumps({"type": "state", "changes": {"material": "cheese"}}))
-    async with asyncio.timeout(60):
+    async with asyncio.timeout(WAIT_S):
         while (data := json.loads((await ws.receive()).data)).get("type") != "error":
             pass
     assert "material must be one of" in data["message"]

@@ -13,6 +13,9 @@ import urllib.request
 import numpy as np
 import pytest
 
+#: Upper bound of a wait in the page, ms (a guard against hangs, generous for a slow shared 2-core CI machine).
+WAIT_MS = 180_000
+
 pytestmark = [pytest.mark.slow, pytest.mark.browser]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -105,17 +108,17 @@ def test_page_counts_samples_reacts_to_sliders_and_compares_a_photo(server, tmp_
     photo = tmp_path / "photo.png"
     iio.imwrite(photo, np.full((72, 96, 3), 180, np.uint8))
     with _page(url) as page:
-        page.wait_for_function("document.getElementById('stats').textContent.includes('spp')", timeout=60_000)
+        page.wait_for_function("document.getElementById('stats').textContent.includes('spp')", timeout=WAIT_MS)
         spp = lambda: int(page.text_content("#stats").split(" spp")[0])  # noqa: E731
         first = spp()
-        page.wait_for_function(f"parseInt(document.getElementById('stats').textContent) > {first}", timeout=30_000)
+        page.wait_for_function(f"parseInt(document.getElementById('stats').textContent) > {first}", timeout=WAIT_MS // 2)
         before = page.get_attribute("#render", "src")
         page.fill("#slider-concentration", "3")
         page.dispatch_event("#slider-concentration", "input")
-        page.wait_for_function("document.getElementById('stats').textContent.includes('change #1')", timeout=30_000)
+        page.wait_for_function("document.getElementById('stats').textContent.includes('change #1')", timeout=WAIT_MS // 2)
         assert page.get_attribute("#render", "src") != before
         page.set_input_files("#photo", str(photo))
-        page.wait_for_function("document.getElementById('metrics').textContent.includes('RMSE')", timeout=60_000)
+        page.wait_for_function("document.getElementById('metrics').textContent.includes('RMSE')", timeout=WAIT_MS)
         assert "SSIM" in page.text_content("#metrics") and page.text_content("#error") == ""
         assert page.is_visible("#reference")
 
@@ -123,18 +126,18 @@ def test_page_counts_samples_reacts_to_sliders_and_compares_a_photo(server, tmp_
 def test_translucent_mode_picks_a_material_and_orbits_on_cached_maps(translucent_server):
     _, url = translucent_server
     with _page(url) as page:
-        page.wait_for_function("document.getElementById('stats').textContent.includes('frames')", timeout=90_000)
+        page.wait_for_function("document.getElementById('stats').textContent.includes('frames')", timeout=WAIT_MS * 3 // 2)
         assert "translucent" in page.text_content("#title")
         assert page.is_visible("#slider-light_azimuth_deg")
         page.select_option("#choice-material", "ketchup")
-        page.wait_for_function("document.getElementById('stats').textContent.includes('change #1')", timeout=60_000)
+        page.wait_for_function("document.getElementById('stats').textContent.includes('change #1')", timeout=WAIT_MS)
         box = page.locator("#render").bounding_box()
         page.mouse.move(box["x"] + 40, box["y"] + 30)
         page.mouse.down()
         page.mouse.move(box["x"] + 60, box["y"] + 30)
         page.mouse.up()
         page.wait_for_function("document.getElementById('stats').textContent.includes('kept: maps')",
-                               timeout=60_000)
+                               timeout=WAIT_MS)
         assert page.text_content("#error") == ""
 
 
@@ -148,29 +151,29 @@ def test_liquid_menu_plot_split_denoise_and_a_bad_recipe(server, tmp_path):
         {"name": "beads", "index": 1.59, "sizes": {"distribution": "monodisperse", "diameter_um": -3},
          "volume_fraction": 0.01}]}))
     with _page(url) as page:
-        page.wait_for_function("document.getElementById('stats').textContent.includes('spp')", timeout=60_000)
-        page.wait_for_function("document.getElementById('spectra').dataset.liquid === 'juice'", timeout=60_000)
+        page.wait_for_function("document.getElementById('stats').textContent.includes('spp')", timeout=WAIT_MS)
+        page.wait_for_function("document.getElementById('spectra').dataset.liquid === 'juice'", timeout=WAIT_MS)
         plot = page.evaluate("document.getElementById('spectra').toDataURL()")
         before = page.get_attribute("#render", "src")
         page.select_option("#liquid", "milk")
-        page.wait_for_function("document.getElementById('spectra').dataset.liquid === 'milk'", timeout=60_000)
-        page.wait_for_function("document.getElementById('stats').textContent.includes('change #1')", timeout=60_000)
+        page.wait_for_function("document.getElementById('spectra').dataset.liquid === 'milk'", timeout=WAIT_MS)
+        page.wait_for_function("document.getElementById('stats').textContent.includes('change #1')", timeout=WAIT_MS)
         assert page.evaluate("document.getElementById('spectra').toDataURL()") != plot
         assert page.get_attribute("#render", "src") != before
         assert "milk" in page.text_content("#title") and page.is_visible("#slider-fat_percent")
         assert "Milk RGB" in page.text_content("#rgb")
         page.check("#check-split")
-        page.wait_for_selector("#slider-b\\.fat_percent", timeout=60_000)  # the B side's own sliders
+        page.wait_for_selector("#slider-b\\.fat_percent", timeout=WAIT_MS)  # the B side's own sliders
         page.fill("#slider-b\\.fat_percent", "0.2")
         page.dispatch_event("#slider-b\\.fat_percent", "input")
-        page.wait_for_function("document.getElementById('rgb').textContent.includes('| B')", timeout=60_000)
+        page.wait_for_function("document.getElementById('rgb').textContent.includes('| B')", timeout=WAIT_MS)
         page.wait_for_function("getComputedStyle(document.getElementById('split-labels')).display === 'flex'",
-                               timeout=60_000)
+                               timeout=WAIT_MS)
         page.check("#check-denoise")
-        page.wait_for_function("document.getElementById('badge').textContent.includes('DENOISED')", timeout=90_000)
+        page.wait_for_function("document.getElementById('badge').textContent.includes('DENOISED')", timeout=WAIT_MS * 3 // 2)
         page.uncheck("#check-denoise")
-        page.wait_for_function("document.getElementById('badge').textContent === ''", timeout=90_000)
+        page.wait_for_function("document.getElementById('badge').textContent === ''", timeout=WAIT_MS * 3 // 2)
         page.set_input_files("#recipe", str(bad))
         page.wait_for_function("document.getElementById('error').textContent.includes('diameter_um')",
-                               timeout=30_000)
+                               timeout=WAIT_MS // 2)
         assert "particles[0].sizes.diameter_um" in page.text_content("#error")

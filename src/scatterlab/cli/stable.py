@@ -8,8 +8,9 @@ import sys
 from pathlib import Path
 
 from scatterlab.cli._arguments import integer, number
-from scatterlab.stable.names import SCENES, TECHNIQUES
+from scatterlab.stable.names import DEFAULT_TEMPORAL_ALPHA, FIGURE5, SCENES, TECHNIQUES, TEMPORAL_ALPHA
 
+PAPER_ALPHA = object()  # ``--temporal-integration`` without a value: the technique's α from the paper
 
 
 def register(groups: argparse._SubParsersAction) -> None:
@@ -21,14 +22,22 @@ def register(groups: argparse._SubParsersAction) -> None:
     run.add_argument("--spp", type=integer(1, 1024), default=1, help="supersampling samples per pixel")
     run.add_argument("--target-density", type=number(0.25, 16), default=1.0, metavar="D", help="SRT d_target")
     run.add_argument("--tolerance", type=number(0, 16), default=1.0, metavar="T", help="SRT d_tolerance")
-    run.add_argument("--temporal-integration", type=number(0, 1, low_open=True), metavar="ALPHA",
-                     help="blend reprojected history with weight 1 − ALPHA (TAA always does, α = 0.1)")
+    run.add_argument("--temporal-integration", type=number(0, 1, low_open=True), metavar="ALPHA", nargs="?",
+                     const=PAPER_ALPHA, help="blend reprojected history with weight 1 − ALPHA; without ALPHA the "
+                     "paper's: 0.25 for srt, 0.1 otherwise (TAA always integrates, α = 0.1)")
     run.add_argument("--indirect", type=number(0, 1, low_open=True), metavar="ALPHA",
                      help="SRT only: add one-bounce diffuse indirect light averaged per stable sample (EMA ALPHA, e.g. 0.1)")
+    _temporal(run)
     run.set_defaults(run=run_one)
     compare = commands.add_parser("compare", help="every technique and the reference, side by side")
     _common(compare)
     compare.set_defaults(run=run_compare)
+    figure = commands.add_parser("figure5", help="paper IV Figure 5 and Table 1: its five set-ups, video, stills, tables")
+    _common(figure)
+    figure.add_argument("--setups", nargs="+", choices=tuple(FIGURE5), metavar="SETUP",
+                        help=f"a subset of {', '.join(FIGURE5)} (default all)")
+    _temporal(figure)
+    figure.set_defaults(run=run_figure5, frames=24)
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -40,6 +49,15 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=integer(0), default=0)
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder (created; files in it are replaced)")
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
+
+
+def _temporal(parser: argparse.ArgumentParser) -> None:
+    from scatterlab.stable.names import CLAMPS, HISTORY_FILTERS
+
+    parser.add_argument("--clamp", choices=CLAMPS, default=CLAMPS[0],
+                        help="history clamp: Patney et al. 2016's variance box (the paper's) or Karis 2014's min/max")
+    parser.add_argument("--history", choices=HISTORY_FILTERS, default=HISTORY_FILTERS[0],
+                        help="history resampling: bilinear (default) or Catmull–Rom (sharper under motion)")
 
 
 def _prepare(args: argparse.Namespace):
@@ -62,9 +80,13 @@ def run_one(args: argparse.Namespace) -> int:
     from scatterlab.stable.videos import flicker_panel, write_frames, write_video
 
     out, sequence = _prepare(args)
+    alpha = args.temporal_integration
+    if alpha is PAPER_ALPHA:
+        alpha = TEMPORAL_ALPHA.get(args.technique, DEFAULT_TEMPORAL_ALPHA)
     print(f"rendering {args.frames} frames with {args.technique} …", file=sys.stderr)
     result = run(sequence, args.technique, spp=args.spp, target_density=args.target_density, tolerance=args.tolerance,
-                 temporal_alpha=args.temporal_integration, indirect_alpha=args.indirect, seed=args.seed)
+                 temporal_alpha=alpha, indirect_alpha=args.indirect, clamp=args.clamp, history=args.history,
+                 seed=args.seed)
     print("rendering the reference …", file=sys.stderr)
     refs = reference(sequence, args.reference_spp)
     metrics = evaluate(result, refs)
@@ -85,7 +107,7 @@ def run_compare(args: argparse.Namespace) -> int:
     out, sequence = _prepare(args)
     configurations = {"supersampling": dict(technique="supersampling"), "taa": dict(technique="taa"),
                       "martin": dict(technique="martin"), "srt": dict(technique="srt"),
-                      "srt+temporal": dict(technique="srt", temporal_alpha=0.1)}
+                      "srt+temporal": dict(technique="srt", temporal_alpha=TEMPORAL_ALPHA["srt"])}
     print("rendering the reference …", file=sys.stderr)
     refs = reference(sequence, args.reference_spp)
     runs, rows = {}, []
@@ -103,6 +125,38 @@ def run_compare(args: argparse.Namespace) -> int:
     print(f"wrote {out}/compare.mp4, still.png, flicker.png, metrics.json", file=sys.stderr)
     _report(args, rows)
     return 0
+
+
+def run_figure5(args: argparse.Namespace) -> int:
+    from scatterlab.files import write_atomically
+    from scatterlab.stable.runner import figure5
+    from scatterlab.stable.tables import figure5_tables
+    from scatterlab.stable.videos import side_by_side, still_panel, write_frames, write_video
+
+    out, sequence = _prepare(args)
+    result = figure5(sequence, reference_spp=args.reference_spp, seed=args.seed, setups=args.setups, progress=True,
+                     clamp=args.clamp, history=args.history)
+    if not result.rows:
+        print("scatterlab: interrupted before a set-up finished: nothing written", file=sys.stderr)
+        return 130
+    for name, frames in result.frames.items():
+        write_frames(out, frames, name)
+    runs = {**result.frames, "reference": result.reference}
+    write_video(out / "figure5.mp4", side_by_side(runs), scale=2)
+    labels = {r["technique"]: f"{r['label']}\nCPBD {r['cpbd']:.3f}" for r in result.rows}
+    still_panel(out / "still.png", {labels.get(n, n): frames[-1] for n, frames in runs.items()})
+    tables = figure5_tables(result.rows, sequence.cameras[0])
+    write_atomically(out / "tables.md", lambda tmp: tmp.write_text(tables), overwrite=True)
+    write_atomically(out / "metrics.json", lambda tmp: tmp.write_text(json.dumps(result.rows, indent=2) + "\n"),
+                     overwrite=True)
+    print(f"wrote {out}/<set-up>-*.png, figure5.mp4, still.png, tables.md, metrics.json"
+          + ("" if result.complete else " (interrupted: the finished set-ups only)"), file=sys.stderr)
+    if args.json:
+        json.dump(result.rows, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print(tables)
+    return 0 if result.complete else 130
 
 
 def _report(args: argparse.Namespace, rows: list[dict]) -> None:

@@ -3,6 +3,8 @@ and Martin et al. 2002 reprojection — measured in the same framework (paper IV
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from scatterlab.stable.cache import slots
@@ -41,31 +43,46 @@ def pixel_points(scene, camera: PinholeCamera, motion: RigidMotion | None = None
     return np.einsum("nij,nj->ni", before[:, :3, :3], local) + before[:, :3, 3]
 
 
+def sample_pattern(spp: int) -> np.ndarray:
+    """spp fixed positions in the unit pixel, (spp, 2): the centres of an n × n grid when spp is a
+    square, else the Hammersley set (i + ½)/spp, Φ₂(i) — evenly spread for any count (32 included)."""
+    n = int(round(np.sqrt(spp)))
+    if n * n == spp:
+        return (np.stack(np.meshgrid(np.arange(n), np.arange(n)), -1).reshape(-1, 2) + 0.5) / n
+    return np.array([[(i + 0.5) / spp, halton(i, 2)] for i in range(spp)])
+
+
 def supersample(scene, camera: PinholeCamera, light: Light, material: Glossy = Glossy(), *, spp: int = 1,
                 jitter: bool = True, rng: np.random.Generator | None = None,
-                offsets: np.ndarray | None = None) -> np.ndarray:
-    """The baseline: spp stratified camera rays per pixel (fixed grid, or jittered), same filter.
+                offsets: np.ndarray | None = None, timings: dict | None = None) -> np.ndarray:
+    """The baseline: spp camera rays per pixel on a fixed pattern (:func:`sample_pattern`), each
+    jittered within its stratum when ``jitter``, reconstructed with SRT's filter.
 
     ``offsets`` (spp, 2) in [0, 1)² overrides the pattern (the same for every pixel), e.g.
-    a per-frame Halton jitter for temporal antialiasing.
+    a per-frame Halton jitter for temporal antialiasing. ``timings`` (ms) receives the phases
+    "shading" (camera rays, shadow rays, shading) and "reconstruction", as in paper IV Table 1.
     """
     rng = rng or np.random.default_rng(0)
     width, height = camera.width, camera.height
-    n = int(np.ceil(np.sqrt(spp)))
-    grid = (np.stack(np.meshgrid(np.arange(n), np.arange(n)), -1).reshape(-1, 2)[:spp] + 0.5) / n
+    grid = sample_pattern(spp)
     if offsets is not None:
         grid, jitter = np.asarray(offsets, np.float64).reshape(-1, 2), False
+    tick = time.perf_counter()
     ys, xs = np.mgrid[0:height, 0:width]
     base = np.stack([xs.ravel(), ys.ravel()], 1).astype(np.float64)
     offsets = np.repeat(grid[None], len(base), 0)
     if jitter:
-        offsets = offsets + rng.uniform(-0.5, 0.5, offsets.shape) / n
+        offsets = offsets + rng.uniform(-0.5, 0.5, offsets.shape) / np.sqrt(len(grid))
     xy = (base[:, None, :] + offsets).reshape(-1, 2)
     eye = np.asarray(camera.eye, np.float64)
     hit, _, points, normals = trace(scene, np.broadcast_to(eye, (len(xy), 3)), camera.directions(xy))
     colours = np.broadcast_to(BACKGROUND, (len(xy), 3)).copy()
     colours[hit] = shade(scene, points[hit], normals[hit], eye, light, material)
+    shaded = time.perf_counter()
     image, _ = reconstruct(xy, colours, width, height)
+    if timings is not None:
+        timings["shading"] = timings.get("shading", 0.0) + (shaded - tick) * 1e3
+        timings["reconstruction"] = timings.get("reconstruction", 0.0) + (time.perf_counter() - shaded) * 1e3
     return image
 
 
@@ -80,26 +97,38 @@ def halton(index: int, base: int) -> float:
 
 
 class TemporalAntialiasing:
-    """Supersampling + TAA: 1 spp at a per-frame Halton (2, 3) jitter, blended over time."""
+    """Supersampling + TAA: spp stratified samples per pixel, all shifted each frame by the
+    frame's Halton (2, 3) point within their stratum, blended over time with colour clamping
+    (paper IV §6: α = 0.1, "full temporal antialiasing by including sample jittering")."""
 
-    def __init__(self, scene, light: Light, material: Glossy = Glossy(), *, alpha: float = 0.1,
-                 motion: RigidMotion | None = None) -> None:
+    def __init__(self, scene, light: Light, material: Glossy = Glossy(), *, spp: int = 1, alpha: float = 0.1,
+                 motion: RigidMotion | None = None, clamp: str = "variance", history: str = "bilinear") -> None:
         from scatterlab.stable.temporal import TemporalIntegrator
 
-        self.scene, self.light, self.material = scene, light, material
-        self.integrate = TemporalIntegrator(alpha)
+        self.scene, self.light, self.material, self.spp = scene, light, material, spp
+        self.integrate = TemporalIntegrator(alpha, clamp, history)
         self.motion = motion  # when objects move: whoever moves them updates this
         self.previous = None if motion is None else motion.matrices.copy()
         self.index = 0
 
-    def frame(self, camera: PinholeCamera) -> np.ndarray:
+    def offsets(self) -> np.ndarray:
+        """This frame's sample positions in the pixel, (spp, 2)."""
+        pattern = sample_pattern(self.spp)
+        cell = 1.0 / np.sqrt(self.spp)
+        shift = (np.array([halton(self.index, 2), halton(self.index, 3)]) - 0.5) * cell
+        return np.clip(pattern + shift, 0.0, np.nextafter(1.0, 0.0))
+
+    def frame(self, camera: PinholeCamera, *, timings: dict | None = None) -> np.ndarray:
         self.index += 1
-        offset = np.array([[halton(self.index, 2), halton(self.index, 3)]])
-        current = supersample(self.scene, camera, self.light, self.material, offsets=offset)
+        current = supersample(self.scene, camera, self.light, self.material, offsets=self.offsets(), timings=timings)
+        tick = time.perf_counter()
         history_at = pixel_points(self.scene, camera, self.motion, self.previous)
         if self.motion is not None:
             self.previous = self.motion.matrices.copy()
-        return self.integrate(current, camera, history_at)
+        out = self.integrate(current, camera, history_at)
+        if timings is not None:
+            timings["temporal"] = timings.get("temporal", 0.0) + (time.perf_counter() - tick) * 1e3
+        return out
 
 
 class MartinReprojection:

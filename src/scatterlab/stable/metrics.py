@@ -42,7 +42,29 @@ def blur(frame: np.ndarray) -> float:
 
 
 def cpbd(frame: np.ndarray) -> float:
-    """Cumulative probability of blur detection (Narvekar & Karam 2011; ``cpbd`` package, 0–255 grey); higher is sharper."""
-    import cpbd as cpbd_package
+    """Cumulative probability of blur detection over the whole frame (Narvekar & Karam 2011); higher is sharper.
 
-    return float(cpbd_package.compute(np.clip(luminance(frame), 0, 1) * 255.0))
+    The ``cpbd`` package's edge detection (Canny blocks, Sobel edges, Marziliano widths) on the
+    0–255 grey display image, and its per-block statistics (64 × 64 blocks, just-noticeable
+    widths by block contrast, β = 3.6) over every block: the package's ``compute`` drops the
+    partial blocks at the right and bottom, so at 96 × 72 it would score only the top-left
+    64 × 64 pixels, and at 192 × 144 two thirds of the frame.
+    """
+    from cpbd.compute import (BETA, BLOCK_HEIGHT, BLOCK_WIDTH, THRESHOLD, WIDTH_JNB, get_block_contrast, is_edge_block,
+                              marziliano_method)
+    from cpbd.octave import sobel
+    from skimage.feature import canny
+
+    grey = np.clip(luminance(frame), 0, 1) * 255.0
+    edges, widths = canny(grey), marziliano_method(sobel(grey), grey)
+    histogram = np.zeros(101)
+    for top in range(0, grey.shape[0], BLOCK_HEIGHT):
+        for left in range(0, grey.shape[1], BLOCK_WIDTH):
+            block = (slice(top, top + BLOCK_HEIGHT), slice(left, left + BLOCK_WIDTH))
+            if not is_edge_block(edges[block], THRESHOLD):
+                continue
+            block_widths = widths[block][widths[block] != 0]
+            p_blur = 1 - np.exp(-np.abs(block_widths / WIDTH_JNB[get_block_contrast(grey[block])]) ** BETA)
+            np.add.at(histogram, np.round(p_blur * 100).astype(int), 1)
+    total = histogram.sum()
+    return float(histogram[:64].sum() / total) if total else 0.0

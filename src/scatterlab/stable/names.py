@@ -4,3 +4,19 @@
 TECHNIQUES = ("srt", "supersampling", "taa", "martin")
 #: Camera-path test scenes, each a builder function of the same name in :mod:`scatterlab.stable.scenes`.
 SCENES = ("hairball", "glossy", "text", "atrium")
+#: Temporal integration's history clamps and resampling filters (:mod:`scatterlab.stable.temporal`), defaults first.
+CLAMPS = ("variance", "minmax")
+HISTORY_FILTERS = ("bilinear", "catmull-rom")
+#: Temporal integration's α by technique when ``stable run --temporal-integration`` gives none (paper IV §6:
+#: 0.25 on SRT's stable, unjittered samples; 0.1 where jittered samples need more history).
+TEMPORAL_ALPHA = {"srt": 0.25}
+DEFAULT_TEMPORAL_ALPHA = 0.1
+
+#: Paper IV Figure 5, set-up for set-up: name → (label, keyword arguments of ``runner.run``).
+FIGURE5 = {
+    "ss4": ("Supersampling, 4 spp", {"technique": "supersampling", "spp": 4, "jitter": False}),
+    "ss4_taa": ("Supersampling, 4 spp + TAA", {"technique": "taa", "spp": 4, "temporal_alpha": 0.1}),
+    "srt2": ("Stable ray tracing, 2 spp", {"technique": "srt", "target_density": 2.0}),
+    "srt2_ti": ("Stable ray tracing, 2 spp + TI", {"technique": "srt", "target_density": 2.0, "temporal_alpha": 0.25}),
+    "ss32": ("Supersampling, 32 spp", {"technique": "supersampling", "spp": 32, "jitter": False}),
+}

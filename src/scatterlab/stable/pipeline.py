@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from scatterlab.stable.cache import SUBPIXELS, analyse, reproject
+from scatterlab.stable.cache import SUBPIXELS, analyse, reproject, slots
 from scatterlab.stable.camera import PinholeCamera
 
 BACKGROUND = np.array([0.05, 0.05, 0.06])
@@ -114,8 +114,10 @@ class RigidMotion:
             ids[addresses == address] = k
         return ids
 
-    def to_world(self, points: np.ndarray, ids: np.ndarray, *, vectors: bool = False) -> np.ndarray:
-        m = self.matrices[ids]
+    def to_world(self, points: np.ndarray, ids: np.ndarray, *, vectors: bool = False,
+                 matrices: np.ndarray | None = None) -> np.ndarray:
+        """World positions of object-space points (with the current matrices, or earlier ``matrices``)."""
+        m = (self.matrices if matrices is None else matrices)[ids]
         out = np.einsum("nij,nj->ni", m[:, :3, :3], points)
         return out if vectors else out + m[:, :3, 3]
 
@@ -205,6 +207,10 @@ class StableRayTracer:
         self.ids = np.zeros(0, dtype=np.int64)
         self.background = np.zeros(0, dtype=bool)
         self.occluded = np.zeros(0, dtype=bool)
+        #: Where each pixel's content was in the previous frame, (H·W, 2), from its samples' motion
+        #: (None before the second frame): the motion vectors temporal integration follows.
+        self.previous_xy: np.ndarray | None = None
+        self._last: tuple[PinholeCamera, np.ndarray] | None = None  # last frame's camera and object matrices
 
     @property
     def points(self) -> np.ndarray:
@@ -275,6 +281,30 @@ class StableRayTracer:
                 "occluder_ids": ids[:n_cached], "new_points": np.where(new_hit[:, None], p[n_cached:], far),
                 "new_normals": n[n_cached:], "new_background": ~new_hit, "new_ids": ids[n_cached:]}
 
+    def _previous_positions(self, camera: PinholeCamera, points: np.ndarray, ids: np.ndarray,
+                            xy: np.ndarray) -> np.ndarray | None:
+        """Per pixel, its centre moved back by the longest motion vector of the samples it reconstructs
+        (paper IV §4.4: motion vectors in the shading cache, the longest one picked during reconstruction);
+        pixels without samples keep their centre."""
+        last, self._last = self._last, (camera, self.motion.matrices.copy())
+        if last is None:
+            return None
+        previous_camera, matrices = last
+        local = self.motion.to_object(points, ids)
+        motion = xy - previous_camera.project(self.motion.to_world(local, ids, matrices=matrices))
+        length = np.where(np.isfinite(motion).all(axis=1), np.hypot(*motion.T), -1.0)
+        inside, pixel, _ = slots(xy, camera.width, camera.height)
+        ys, xs = np.mgrid[0:camera.height, 0:camera.width]
+        centres = np.stack([xs.ravel() + 0.5, ys.ravel() + 0.5], axis=1).astype(np.float64)
+        order = np.lexsort((length, pixel))
+        order = order[inside[order] & (length[order] >= 0)]
+        last_of_pixel = np.ones(len(order), dtype=bool)
+        last_of_pixel[:-1] = pixel[order][1:] != pixel[order][:-1]
+        longest = order[last_of_pixel]
+        previous = centres.copy()
+        previous[pixel[longest]] -= motion[longest]
+        return previous
+
     def frame(self, camera: PinholeCamera, *, transforms: dict | None = None,
               light: Light | None = None) -> tuple[np.ndarray, FrameStats]:
         """Render one frame; ``transforms`` moves movable shapes first, ``light`` replaces the light."""
@@ -331,6 +361,8 @@ class StableRayTracer:
 
         tick = time.perf_counter()  # 5. reconstruction
         image, _ = reconstruct(frame_xy, colours, width, height)
+        frame_ids = np.concatenate([ids[visible], new_ids, reuse_ids])
+        self.previous_xy = self._previous_positions(camera, frame_points, frame_ids, frame_xy)
         timings["reconstruction"] = time.perf_counter() - tick
 
         # next frame's cache: every cached point (occluded ones stay, marked), the new ones, reused occluders

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -26,17 +27,29 @@ class Run:
 
 
 def run(sequence: Sequence, technique: str, *, spp: int = 1, target_density: float = 1.0, tolerance: float = 1.0,
-        temporal_alpha: float | None = None, indirect_alpha: float | None = None, seed: int = 0) -> Run:
-    """Render every frame of ``sequence`` with one technique; per-frame wall time and SRT's phases."""
+        temporal_alpha: float | None = None, indirect_alpha: float | None = None, jitter: bool = True,
+        clamp: str = "variance", history: str = "bilinear", seed: int = 0, progress: Callable[[int], None] | None = None,
+        stop: Callable[[], bool] | None = None) -> Run:
+    """Render every frame of ``sequence`` with one technique; per-frame wall time and per-phase times (ms).
+
+    ``spp``: samples per pixel of supersampling and of TAA; ``jitter``: whether supersampling
+    jitters them; ``temporal_alpha``: the blend weight of temporal integration on SRT's or
+    supersampling's output (TAA always integrates, with α = ``temporal_alpha`` or 0.1);
+    ``clamp`` and ``history``: the history clamp and resampling filter (:data:`~scatterlab.stable.temporal.CLAMPS`,
+    :data:`~scatterlab.stable.temporal.HISTORY_FILTERS`); ``progress``
+    is called with the number of frames done; when ``stop()`` turns true the run ends after the
+    current frame (fewer frames than the sequence's).
+    """
     if technique not in TECHNIQUES:
         raise ScatterLabError(f"technique must be one of {', '.join(TECHNIQUES)}, got {technique!r}")
     rng = np.random.default_rng(seed)
-    integrate = TemporalIntegrator(temporal_alpha) if temporal_alpha is not None and technique != "taa" else None
+    integrate = TemporalIntegrator(temporal_alpha, clamp, history) if temporal_alpha is not None and technique != "taa" else None
     material = sequence.material
     srt = StableRayTracer(sequence.scene, sequence.light, material, d_target=target_density, d_tolerance=tolerance,
                           seed=seed, movable=sequence.movable, indirect_alpha=indirect_alpha)
-    taa = TemporalAntialiasing(sequence.scene, sequence.light, material, alpha=temporal_alpha or 0.1, motion=srt.motion)
-    previous = srt.motion.matrices.copy()  # object placement of the last frame, for SRT's temporal integration
+    taa = TemporalAntialiasing(sequence.scene, sequence.light, material, spp=spp, alpha=temporal_alpha or 0.1,
+                               motion=srt.motion, clamp=clamp, history=history)
+    previous = srt.motion.matrices.copy()  # object placement of the last frame, for temporal integration
     martin = MartinReprojection(sequence.scene, sequence.light, material, movable=sequence.movable)
     frames, phases, start = [], {}, time.perf_counter()
     for index, camera in enumerate(sequence.cameras):
@@ -48,17 +61,26 @@ def run(sequence: Sequence, technique: str, *, spp: int = 1, target_density: flo
             for k, v in stats.phases_ms.items():
                 phases[k] = phases.get(k, 0.0) + v
         elif technique == "taa":
-            image = taa.frame(camera)
+            image = taa.frame(camera, timings=phases)
         elif technique == "martin":
             image = martin.frame(camera)
         else:
-            image = supersample(sequence.scene, camera, light, material, spp=spp, rng=rng)
+            image = supersample(sequence.scene, camera, light, material, spp=spp, jitter=jitter, rng=rng, timings=phases)
         if integrate is not None:
-            image = integrate(image, camera, pixel_points(sequence.scene, camera, srt.motion, previous))
+            tick = time.perf_counter()
+            if technique == "srt":  # its samples' own motion vectors
+                image = integrate.blend(image, srt.previous_xy)
+            else:
+                image = integrate(image, camera, pixel_points(sequence.scene, camera, srt.motion, previous))
+            phases["temporal"] = phases.get("temporal", 0.0) + (time.perf_counter() - tick) * 1e3
         previous = srt.motion.matrices.copy()
         frames.append(image)
+        if progress is not None:
+            progress(index + 1)
+        if stop is not None and stop():
+            break
     seconds = time.perf_counter() - start
-    count = len(sequence.cameras)
+    count = len(frames)
     return Run(technique, frames, seconds / count * 1e3, {k: v / count for k, v in phases.items()})
 
 
@@ -91,3 +113,49 @@ def evaluate(result: Run, reference_frames: list[np.ndarray], *, skip: int = 2) 
         "ms_per_frame": result.ms_per_frame,
         "phases_ms": result.phases_ms,
     }
+
+
+@dataclass
+class Figure5:
+    """Paper IV Figure 5 on a sequence: a metrics row per set-up (:data:`~scatterlab.stable.names.FIGURE5`,
+    plus its ``label``), each set-up's frames and the reference's; ``complete`` is false when it was stopped
+    early (then ``rows`` and ``frames`` hold the set-ups that finished)."""
+
+    rows: list[dict]
+    frames: dict[str, list[np.ndarray]]
+    reference: list[np.ndarray]
+    complete: bool
+
+
+def figure5(sequence: Sequence, *, reference_spp: int = 36, seed: int = 0, setups: tuple[str, ...] | None = None,
+            progress: bool = False, **temporal) -> Figure5:
+    """Every set-up of paper IV Figure 5 along ``sequence``, measured against one reference; ``temporal``
+    (``clamp``, ``history``) goes to every :func:`run`.
+
+    Ctrl-C stops after the current frame and returns the set-ups that finished (``complete`` false).
+    """
+    from tqdm import tqdm
+
+    from scatterlab.render.progressive import deferred_interrupt
+    from scatterlab.stable.names import FIGURE5
+
+    names = tuple(setups or FIGURE5)
+    unknown = [n for n in names if n not in FIGURE5]
+    if unknown:
+        raise ScatterLabError(f"unknown set-up {', '.join(unknown)}; choose from {', '.join(FIGURE5)}")
+    count = len(sequence.cameras)
+    rows, frames = [], {}
+    with deferred_interrupt() as interrupt, tqdm(total=count * len(names), unit="frame", disable=not progress,
+                                                 desc="reference") as bar:
+        refs = reference(sequence, reference_spp)
+        for name in names:
+            label, options = FIGURE5[name]
+            bar.set_description(name)
+            done = bar.n
+            result = run(sequence, seed=seed, progress=lambda k: bar.update(done + k - bar.n),
+                         stop=lambda: interrupt.requested, **options, **temporal)
+            if len(result.frames) < count:
+                return Figure5(rows, frames, refs, complete=False)
+            frames[name] = result.frames
+            rows.append({**evaluate(result, refs), "technique": name, "label": label})
+    return Figure5(rows, frames, refs, complete=True)

@@ -50,15 +50,20 @@ def _hair_curves(rng: np.random.Generator, curves: int, segments: int, radius_m:
 
 
 def hairball(*, frames: int = 10, width: int = 96, height: int = 72, curves: int = 400, seed: int = 0,
-             turn_rad_per_frame: float = 0.02) -> Sequence:
-    """A ball of thin curved tubes on a floor, the camera orbiting it (paper IV's hairball)."""
+             turn_rad_per_frame: float = 0.005, strand_radius_m: float = 0.006) -> Sequence:
+    """A ball of thin curved tubes on a floor, the camera orbiting it (paper IV's hairball).
+
+    The default orbit, 0.005 rad per frame, is 17° per second in the paper's 60 fps video (0.7
+    pixel per frame at 96 × 72): a camera four times faster outruns temporal integration, and
+    at 192 × 144 makes stable ray tracing flicker more than fixed supersampling
+    (docs/notes/stable-ray-tracing.md)."""
     from scatterlab.render.backend import mitsuba
 
     mi = mitsuba()
     fd, path = tempfile.mkstemp(suffix=".txt")
     try:
         with os.fdopen(fd, "w") as handle:
-            handle.write(_hair_curves(np.random.default_rng(seed), curves, 10, 0.006))
+            handle.write(_hair_curves(np.random.default_rng(seed), curves, 10, strand_radius_m))
         scene = mi.load_dict({"type": "scene", "floor": {"type": "rectangle", "to_world": mi.ScalarTransform4f().scale(4)},
                               "hair": {"type": "linearcurve", "filename": path}})
     finally:

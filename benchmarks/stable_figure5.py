@@ -1,0 +1,59 @@
+"""Paper IV Figure 5 on the hairball over seeds: each set-up's CPBD and temporal error, and the three
+orderings the paper shows, as mean ± sd over seeds (the spread the tests' margins come from).
+
+    python benchmarks/stable_figure5.py [--sizes 96x72 192x144] [--seeds 0 1 2 3 4] [--frames 24]
+
+Prints a JSON line per run and per size a summary table on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from scatterlab.stable.names import FIGURE5
+from scatterlab.stable.runner import figure5
+from scatterlab.stable.scenes import hairball
+
+#: The paper's orderings: (name, function of the set-ups' metric rows).
+ORDERINGS = {
+    "CPBD srt2_ti − ss4_taa (≥ 0.05)": lambda r: r["srt2_ti"]["cpbd"] - r["ss4_taa"]["cpbd"],
+    "temporal error ss4 − srt2_ti (> 0)": lambda r: r["ss4"]["temporal_error"] - r["srt2_ti"]["temporal_error"],
+    "CPBD srt2 − ss32 (|·| ≤ 0.03)": lambda r: r["srt2"]["cpbd"] - r["ss32"]["cpbd"],
+}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", nargs="+", default=["96x72", "192x144"])
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
+    parser.add_argument("--frames", type=int, default=24)
+    args = parser.parse_args()
+    for size in args.sizes:
+        width, height = (int(v) for v in size.split("x"))
+        runs = []
+        for seed in args.seeds:
+            result = figure5(hairball(frames=args.frames, width=width, height=height, seed=seed), seed=seed)
+            rows = {r["technique"]: r for r in result.rows}
+            runs.append(rows)
+            print(json.dumps({"benchmark": "stable_figure5", "size": size, "seed": seed, "rows": result.rows}), flush=True)
+        print(f"\nhairball {size}, {args.frames} frames, seeds {args.seeds}", file=sys.stderr)
+        for name in FIGURE5:
+            cpbd = [r[name]["cpbd"] for r in runs]
+            error = [r[name]["temporal_error"] for r in runs]
+            ms = [r[name]["ms_per_frame"] for r in runs]
+            print(f"  {name:8} CPBD {np.mean(cpbd):.3f} ± {np.std(cpbd, ddof=1) if len(runs) > 1 else 0:.3f}   "
+                  f"temporal error {np.mean(error):.4f} ± {np.std(error, ddof=1) if len(runs) > 1 else 0:.4f}   "
+                  f"{np.mean(ms):.0f} ms/frame", file=sys.stderr)
+        for label, ordering in ORDERINGS.items():
+            values = [ordering(r) for r in runs]
+            spread = np.std(values, ddof=1) if len(values) > 1 else 0.0
+            print(f"  {label}: {np.mean(values):+.4f} ± {spread:.4f} (per seed {', '.join(f'{v:+.3f}' for v in values)})",
+                  file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
