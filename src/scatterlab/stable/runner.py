@@ -84,8 +84,9 @@ def run(sequence: Sequence, technique: str, *, spp: int = 1, target_density: flo
     return Run(technique, frames, seconds / count * 1e3, {k: v / count for k, v in phases.items()})
 
 
-def reference(sequence: Sequence, spp: int = 36) -> list[np.ndarray]:
-    """A converged-enough reference video along the same path (fixed stratified pattern)."""
+def reference(sequence: Sequence, spp: int = 36, *, progress: Callable[[int], None] | None = None) -> list[np.ndarray]:
+    """A converged-enough reference video along the same path (fixed stratified pattern); ``progress``
+    is called with the number of frames done."""
     from scatterlab.stable.pipeline import RigidMotion
 
     motion = RigidMotion(sequence.scene, sequence.movable)
@@ -94,6 +95,8 @@ def reference(sequence: Sequence, spp: int = 36) -> list[np.ndarray]:
         motion.set(sequence.transforms_at(index))
         frames.append(supersample(sequence.scene, camera, sequence.light_at(index), sequence.material, spp=spp,
                                   jitter=False))
+        if progress is not None:
+            progress(index + 1)
     return frames
 
 
@@ -145,9 +148,9 @@ def figure5(sequence: Sequence, *, reference_spp: int = 36, seed: int = 0, setup
         raise ScatterLabError(f"unknown set-up {', '.join(unknown)}; choose from {', '.join(FIGURE5)}")
     count = len(sequence.cameras)
     rows, frames = [], {}
-    with deferred_interrupt() as interrupt, tqdm(total=count * len(names), unit="frame", disable=not progress,
+    with deferred_interrupt() as interrupt, tqdm(total=count * (len(names) + 1), unit="frame", disable=not progress,
                                                  desc="reference") as bar:
-        refs = reference(sequence, reference_spp)
+        refs = reference(sequence, reference_spp, progress=lambda k: bar.update(k - bar.n))
         for name in names:
             label, options = FIGURE5[name]
             bar.set_description(name)
