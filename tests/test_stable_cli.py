@@ -90,3 +90,16 @@ def test_every_scene_runs(cli, tmp_path, scene):
 def test_figure5_refuses_an_unknown_set_up(cli, tmp_path):
     code, _, err = cli("stable", "figure5", "--setups", "ss8", "--out", str(tmp_path / "x"))
     assert code == 2 and "invalid choice" in err
+
+
+def test_the_shortest_runs_are_measured(cli, tmp_path):
+    """Two or three frames (the CLI's minimum is two) leave at least two for the temporal error."""
+    tiny = ["--width", "48", "--height", "36", "--reference-spp", "4", "--json"]
+    for frames in ("2", "3"):
+        code, stdout, err = cli("stable", "figure5", "--frames", frames, *tiny, "--setups", "srt2",
+                                "--out", str(tmp_path / f"f{frames}"))
+        assert code == 0, err
+        assert json.loads(stdout)[0]["temporal_error"] >= 0
+        code, stdout, err = cli("stable", "run", "--frames", frames, *tiny, "--out", str(tmp_path / f"r{frames}"))
+        assert code == 0, err
+        assert json.loads(stdout)["temporal_error"] >= 0

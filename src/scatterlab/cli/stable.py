@@ -76,7 +76,7 @@ def _prepare(args: argparse.Namespace):
 
 def run_one(args: argparse.Namespace) -> int:
     from scatterlab.stable.metrics import flicker_map
-    from scatterlab.stable.runner import evaluate, reference, run
+    from scatterlab.stable.runner import evaluate, reference, run, settled
     from scatterlab.stable.videos import flicker_panel, write_frames, write_video
 
     out, sequence = _prepare(args)
@@ -92,7 +92,7 @@ def run_one(args: argparse.Namespace) -> int:
     metrics = evaluate(result, refs)
     write_frames(out, result.frames, args.technique)
     write_video(out / f"{args.technique}.mp4", result.frames, scale=2)
-    flicker_panel(out / "flicker.png", {args.technique: flicker_map(result.frames[2:], refs[2:])})
+    flicker_panel(out / "flicker.png", {args.technique: flicker_map(settled(result.frames), settled(refs))})
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     print(f"wrote {out}/{args.technique}-*.png, {args.technique}.mp4, flicker.png, metrics.json", file=sys.stderr)
     _report(args, [metrics])
@@ -101,7 +101,7 @@ def run_one(args: argparse.Namespace) -> int:
 
 def run_compare(args: argparse.Namespace) -> int:
     from scatterlab.stable.metrics import flicker_map
-    from scatterlab.stable.runner import evaluate, reference, run
+    from scatterlab.stable.runner import evaluate, reference, run, settled
     from scatterlab.stable.videos import flicker_panel, side_by_side, still_panel, write_video
 
     out, sequence = _prepare(args)
@@ -119,7 +119,7 @@ def run_compare(args: argparse.Namespace) -> int:
     runs["reference"] = refs
     write_video(out / "compare.mp4", side_by_side(runs), scale=2)
     still_panel(out / "still.png", {name: frames[-1] for name, frames in runs.items()})
-    flicker_panel(out / "flicker.png", {name: flicker_map(frames[2:], refs[2:]) for name, frames in runs.items()
+    flicker_panel(out / "flicker.png", {name: flicker_map(settled(frames), settled(refs)) for name, frames in runs.items()
                                         if name != "reference"})
     (out / "metrics.json").write_text(json.dumps(rows, indent=2) + "\n")
     print(f"wrote {out}/compare.mp4, still.png, flicker.png, metrics.json", file=sys.stderr)

@@ -100,11 +100,22 @@ def reference(sequence: Sequence, spp: int = 36, *, progress: Callable[[int], No
     return frames
 
 
-def evaluate(result: Run, reference_frames: list[np.ndarray], *, skip: int = 2) -> dict:
-    """The metrics of the issue: temporal error, static RMSE and FLIP, CPBD and blur_effect, timing."""
+#: Frames left out of the metrics while the cache and the history settle.
+SETTLING_FRAMES = 2
+
+
+def settled(frames: list[np.ndarray]) -> list[np.ndarray]:
+    """The frames the metrics see: all but the first :data:`SETTLING_FRAMES`, fewer when the run is
+    short (temporal measures need two frames)."""
+    return frames[max(0, min(SETTLING_FRAMES, len(frames) - 2)):]
+
+
+def evaluate(result: Run, reference_frames: list[np.ndarray]) -> dict:
+    """The metrics of the issue over the :func:`settled` frames: temporal error, static RMSE and FLIP,
+    CPBD and blur_effect, timing."""
     from scatterlab.compare.metrics import flip, rmse
 
-    frames, refs = result.frames[skip:], reference_frames[skip:]
+    frames, refs = settled(result.frames), settled(reference_frames)
     mask = np.ones(frames[0].shape[:2], bool)
     return {
         "technique": result.technique,
