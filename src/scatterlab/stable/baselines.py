@@ -15,6 +15,7 @@ from scatterlab.stable.pipeline import (
     Glossy,
     Light,
     RigidMotion,
+    add_time,
     occluded_before,
     reconstruct,
     shade,
@@ -29,8 +30,7 @@ def pixel_points(scene, camera: PinholeCamera, motion: RigidMotion | None = None
     With ``motion`` and the previous frame's object-to-world matrices, each point is moved
     back to where its object held it then — the motion vectors temporal reprojection needs.
     """
-    ys, xs = np.mgrid[0:camera.height, 0:camera.width]
-    xy = np.stack([xs.ravel() + 0.5, ys.ravel() + 0.5], 1).astype(np.float64)
+    xy = camera.pixel_centres()
     eye = np.broadcast_to(np.asarray(camera.eye, np.float64), (len(xy), 3))
     directions = camera.directions(xy)
     hit, _, points, _, addresses = trace(scene, eye, directions, shapes=True)
@@ -80,9 +80,8 @@ def supersample(scene, camera: PinholeCamera, light: Light, material: Glossy = G
     colours[hit] = shade(scene, points[hit], normals[hit], eye, light, material)
     shaded = time.perf_counter()
     image, _ = reconstruct(xy, colours, width, height)
-    if timings is not None:
-        timings["shading"] = timings.get("shading", 0.0) + (shaded - tick) * 1e3
-        timings["reconstruction"] = timings.get("reconstruction", 0.0) + (time.perf_counter() - shaded) * 1e3
+    add_time(timings, "shading", tick, shaded)
+    add_time(timings, "reconstruction", shaded)
     return image
 
 
@@ -126,8 +125,7 @@ class TemporalAntialiasing:
         if self.motion is not None:
             self.previous = self.motion.matrices.copy()
         out = self.integrate(current, camera, history_at)
-        if timings is not None:
-            timings["temporal"] = timings.get("temporal", 0.0) + (time.perf_counter() - tick) * 1e3
+        add_time(timings, "temporal", tick)
         return out
 
 

@@ -30,6 +30,11 @@ class PinholeCamera:
     def _scale(self) -> float:
         return math.tan(math.radians(self.fov_deg) / 2) / (self.width / 2)
 
+    def pixel_centres(self) -> np.ndarray:
+        """Screen positions of every pixel centre, (H·W, 2), row by row."""
+        ys, xs = np.mgrid[0:self.height, 0:self.width]
+        return np.stack([xs.ravel() + 0.5, ys.ravel() + 0.5], axis=1).astype(np.float64)
+
     def directions(self, screen_xy: np.ndarray) -> np.ndarray:
         """Unit ray directions through screen positions (N, 2) in pixels."""
         forward, right, up = self.basis()

@@ -50,6 +50,13 @@ class Glossy:
         return self.diffuse * (self.texture(points) if self.texture is not None else np.ones(len(points)))
 
 
+def add_time(timings: dict | None, phase: str, since: float, until: float | None = None) -> None:
+    """Add the milliseconds from ``since`` to ``until`` (default now; ``time.perf_counter`` seconds) to
+    ``timings[phase]``; nothing when ``timings`` is None."""
+    if timings is not None:
+        timings[phase] = timings.get(phase, 0.0) + ((time.perf_counter() if until is None else until) - since) * 1e3
+
+
 def trace(scene, origins: np.ndarray, directions: np.ndarray, *, shapes: bool = False):
     """Closest hits: (hit mask, distance, position, normal[, shape address]) as numpy arrays."""
     from scatterlab.render.backend import mitsuba
@@ -294,14 +301,12 @@ class StableRayTracer:
         motion = xy - previous_camera.project(self.motion.to_world(local, ids, matrices=matrices))
         length = np.where(np.isfinite(motion).all(axis=1), np.hypot(*motion.T), -1.0)
         inside, pixel, _ = slots(xy, camera.width, camera.height)
-        ys, xs = np.mgrid[0:camera.height, 0:camera.width]
-        centres = np.stack([xs.ravel() + 0.5, ys.ravel() + 0.5], axis=1).astype(np.float64)
         order = np.lexsort((length, pixel))
         order = order[inside[order] & (length[order] >= 0)]
         last_of_pixel = np.ones(len(order), dtype=bool)
         last_of_pixel[:-1] = pixel[order][1:] != pixel[order][:-1]
         longest = order[last_of_pixel]
-        previous = centres.copy()
+        previous = camera.pixel_centres()
         previous[pixel[longest]] -= motion[longest]
         return previous
 

@@ -11,7 +11,7 @@ import numpy as np
 from scatterlab.errors import ScatterLabError
 from scatterlab.stable.metrics import blur, cpbd, temporal_error
 from scatterlab.stable.baselines import MartinReprojection, TemporalAntialiasing, pixel_points, supersample
-from scatterlab.stable.pipeline import StableRayTracer
+from scatterlab.stable.pipeline import StableRayTracer, add_time
 from scatterlab.stable.scenes import Sequence
 from scatterlab.stable.temporal import TemporalIntegrator
 from scatterlab.stable.names import TECHNIQUES
@@ -72,7 +72,7 @@ def run(sequence: Sequence, technique: str, *, spp: int = 1, target_density: flo
                 image = integrate.blend(image, srt.previous_xy)
             else:
                 image = integrate(image, camera, pixel_points(sequence.scene, camera, srt.motion, previous))
-            phases["temporal"] = phases.get("temporal", 0.0) + (time.perf_counter() - tick) * 1e3
+            add_time(phases, "temporal", tick)
         previous = srt.motion.matrices.copy()
         frames.append(image)
         if progress is not None:

@@ -28,12 +28,19 @@ def neighbourhood_bounds(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return stack.min(axis=0), stack.max(axis=0)
 
 
-def bilinear(image: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Sample ``image`` at pixel positions (N, 2) (pixel centres at +0.5); (values, valid)."""
+def _footprint(image: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pixel positions (N, 2) (centres at +0.5) as texel coordinates clipped into the image, and
+    whether each lies inside it: (x, y, valid)."""
     h, w = image.shape[:2]
     x, y = xy[:, 0] - 0.5, xy[:, 1] - 0.5
     valid = np.isfinite(x) & np.isfinite(y) & (x >= -0.5) & (x <= w - 0.5) & (y >= -0.5) & (y <= h - 0.5)
-    x, y = np.clip(np.nan_to_num(x), 0, w - 1), np.clip(np.nan_to_num(y), 0, h - 1)
+    return np.clip(np.nan_to_num(x), 0, w - 1), np.clip(np.nan_to_num(y), 0, h - 1), valid
+
+
+def bilinear(image: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sample ``image`` at pixel positions (N, 2) (pixel centres at +0.5); (values, valid)."""
+    h, w = image.shape[:2]
+    x, y, valid = _footprint(image, xy)
     x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
     x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
     fx, fy = (x - x0)[:, None], (y - y0)[:, None]
@@ -54,9 +61,7 @@ def catmull_rom(image: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarr
     (values, valid). The history filter of most TAA implementations (Karis 2014; Jimenez 2016): unlike
     bilinear sampling it does not blur the history a little more at every frame of sub-pixel motion."""
     h, w = image.shape[:2]
-    x, y = xy[:, 0] - 0.5, xy[:, 1] - 0.5
-    valid = np.isfinite(x) & np.isfinite(y) & (x >= -0.5) & (x <= w - 0.5) & (y >= -0.5) & (y <= h - 0.5)
-    x, y = np.clip(np.nan_to_num(x), 0, w - 1), np.clip(np.nan_to_num(y), 0, h - 1)
+    x, y, valid = _footprint(image, xy)
     x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
     wx, wy = _catmull_rom_weights(x - x0), _catmull_rom_weights(y - y0)
     out = np.zeros((len(xy),) + image.shape[2:])
