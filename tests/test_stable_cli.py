@@ -1,8 +1,10 @@
-"""``scatterlab stable run|compare|figure5``: outputs, JSON and bad input."""
+"""``scatterlab stable run|compare|figure5|figure9``: outputs, JSON and bad input."""
 
 import json
 
+import numpy as np
 import pytest
+from PIL import Image
 
 pytestmark = pytest.mark.slow
 SMALL = ["--frames", "4", "--width", "48", "--height", "36", "--reference-spp", "4"]
@@ -53,6 +55,35 @@ def test_figure5_writes_the_papers_set_ups_tables_and_json(cli, tmp_path):
     assert len(list(out.glob("srt2_ti-*.png"))) == 4 and (out / "figure5.mp4").stat().st_size > 0
     assert (out / "still.png").read_bytes()[:4] == b"\x89PNG"
     assert json.loads((out / "metrics.json").read_text()) == rows
+
+
+def test_figure9_adds_indirect_light_on_the_atrium(monkeypatch, cli, tmp_path):
+    """Figure 9's set-ups carry indirect light (SRT's per-sample EMA 0.1) and so does its reference."""
+    from scatterlab.stable import runner
+
+    seen = []
+    real_reference = runner.reference
+    monkeypatch.setattr(runner, "reference", lambda *a, **k: seen.append(k["indirect"]) or real_reference(*a, **k))
+    out = tmp_path / "fig9"
+    code, stdout, err = cli("stable", "figure9", *SMALL, "--setups", "ss2", "srt1", "--out", str(out), "--json")
+    assert code == 0, err
+    assert [r["technique"] for r in json.loads(stdout)] == ["ss2", "srt1"] and seen == [True]
+    assert "## Figure 9" in (out / "tables.md").read_text() and (out / "figure9.mp4").stat().st_size > 0
+    code, _, err = cli("stable", "figure9", "--setups", "srt2", "--out", str(tmp_path / "x"))
+    assert code == 2 and "invalid choice" in err  # Figure 5's set-up names are not Figure 9's
+
+
+def test_run_with_indirect_light_brightens_every_technique(cli, tmp_path):
+    """``--indirect`` without a value takes the paper's EMA 0.1 for SRT; supersampling draws it afresh."""
+    means = {}
+    for technique in ("srt", "supersampling"):
+        for extra in ([], ["--indirect"]):
+            out = tmp_path / f"{technique}{len(extra)}"
+            code, _, err = cli("stable", "run", "--scene", "atrium", "--technique", technique, *SMALL, *extra,
+                               "--out", str(out))
+            assert code == 0, err
+            means[technique, bool(extra)] = np.mean(np.asarray(Image.open(sorted(out.glob(f"{technique}-*.png"))[-1])))
+    assert means["srt", True] > means["srt", False] and means["supersampling", True] > means["supersampling", False]
 
 
 def test_compare_runs_every_technique(cli, tmp_path):

@@ -6,7 +6,8 @@ import pytest
 from scatterlab.stable.cache import SUBPIXELS, popcount, reproject
 from scatterlab.stable.camera import PinholeCamera
 from scatterlab.stable.baselines import supersample
-from scatterlab.stable.pipeline import Light, StableRayTracer, reconstruct
+from scatterlab.stable.pipeline import StableRayTracer, reconstruct
+from scatterlab.stable.shading import Light
 
 pytestmark = pytest.mark.slow
 W, H = 64, 48
@@ -53,6 +54,24 @@ def test_stable_frames_agree_with_supersampling(scene):
         image, _ = srt.frame(camera)
     reference = supersample(scene, camera, LIGHT, spp=16, jitter=False)
     assert np.mean(np.abs(image - reference)) < 0.02 * np.mean(reference) + 1e-3
+
+
+def test_reconstruction_kernel_is_the_normalised_gaussian_sum_of_the_3x3_footprint():
+    """Against the definition, pixel by pixel: I(p) = Σ w c / Σ w over samples whose pixel is within one
+    of p, w = exp(−|x − centre(p)|²/2σ²); samples off screen or non-finite give nothing."""
+    rng = np.random.default_rng(3)
+    w, h = 9, 7
+    xy = np.concatenate([rng.uniform([-1.0, -1.0], [w + 1.0, h + 1.0], size=(300, 2)), [[np.nan, 2.0], [np.inf, 1.0]]])
+    colours = rng.random((len(xy), 3))
+    image, weight = reconstruct(xy, colours, w, h)
+    finite = np.isfinite(xy).all(axis=1)
+    cell = np.floor(np.where(finite[:, None], xy, -10.0))
+    for py in range(h):
+        for px in range(w):
+            near = finite & (np.abs(cell[:, 0] - px) <= 1) & (np.abs(cell[:, 1] - py) <= 1)
+            wk = np.exp(-np.sum((xy[near] - [px + 0.5, py + 0.5]) ** 2, axis=1) / (2 * 0.5**2))
+            assert weight[py, px] == pytest.approx(wk.sum(), rel=1e-5)
+            assert np.allclose(image[py, px], wk @ colours[near] / wk.sum(), rtol=1e-5)
 
 
 def test_moving_camera_fills_disocclusions_and_bounds_the_density(scene):

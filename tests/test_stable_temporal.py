@@ -43,7 +43,8 @@ def test_taa_converges_for_a_static_view_and_srt_flickers_less_than_supersamplin
     from scatterlab.render.backend import mitsuba
     from scatterlab.stable.camera import PinholeCamera
     from scatterlab.stable.baselines import TemporalAntialiasing, supersample
-    from scatterlab.stable.pipeline import Light, StableRayTracer
+    from scatterlab.stable.pipeline import StableRayTracer
+    from scatterlab.stable.shading import Light
 
     mi = mitsuba()
     scene = mi.load_dict({"type": "scene", "floor": {"type": "rectangle", "to_world": mi.ScalarTransform4f().scale(3)},
@@ -73,10 +74,10 @@ def test_figure5_orderings_on_the_hairball():
     issue asks ≥ 0.05); temporal error of SS 4 spp minus SRT 2 spp + TI = 0.0267 ± 0.0009 (> 0);
     CPBD(SRT 2 spp) − CPBD(SS 32 spp) = 0.025 ± 0.014, within the issue's 0.03 on average but not for
     every seed (0.044 at seed 0), so the bound asserted is mean + 2.5 sd."""
-    from scatterlab.stable.runner import figure5
+    from scatterlab.stable.runner import paper_figure
     from scatterlab.stable.scenes import hairball
 
-    result = figure5(hairball(frames=24), seed=0)
+    result = paper_figure(hairball(frames=24), seed=0)
     rows = {r["technique"]: r for r in result.rows}
     assert result.complete and list(rows) == ["ss4", "ss4_taa", "srt2", "srt2_ti", "ss32"]
     assert rows["srt2_ti"]["cpbd"] - rows["ss4_taa"]["cpbd"] >= 0.05, rows

@@ -1,4 +1,4 @@
-"""``scatterlab stable run`` and ``scatterlab stable compare`` (paper IV)."""
+"""``scatterlab stable run|compare|figure5|figure9`` (paper IV)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from scatterlab.cli._arguments import integer, number
-from scatterlab.stable.names import DEFAULT_TEMPORAL_ALPHA, FIGURE5, SCENES, TECHNIQUES, TEMPORAL_ALPHA
+from scatterlab.stable.names import DEFAULT_TEMPORAL_ALPHA, PAPER_FIGURES, SCENES, TECHNIQUES, TEMPORAL_ALPHA
 
 PAPER_ALPHA = object()  # ``--temporal-integration`` without a value: the technique's α from the paper
 
@@ -25,23 +25,27 @@ def register(groups: argparse._SubParsersAction) -> None:
     run.add_argument("--temporal-integration", type=number(0, 1, low_open=True), metavar="ALPHA", nargs="?",
                      const=PAPER_ALPHA, help="blend reprojected history with weight 1 − ALPHA; without ALPHA the "
                      "paper's: 0.25 for srt, 0.1 otherwise (TAA always integrates, α = 0.1)")
-    run.add_argument("--indirect", type=number(0, 1, low_open=True), metavar="ALPHA",
-                     help="SRT only: add one-bounce diffuse indirect light averaged per stable sample (EMA ALPHA, e.g. 0.1)")
+    run.add_argument("--indirect", type=number(0, 1, low_open=True), metavar="ALPHA", nargs="?", const=0.1,
+                     help="add one-bounce diffuse indirect light: SRT averages it per stable sample (EMA weight ALPHA, "
+                     "default the paper's 0.1), the other techniques draw it afresh per sample and frame")
     _temporal(run)
     run.set_defaults(run=run_one)
     compare = commands.add_parser("compare", help="every technique and the reference, side by side")
     _common(compare)
     compare.set_defaults(run=run_compare)
-    figure = commands.add_parser("figure5", help="paper IV Figure 5 and Table 1: its five set-ups, video, stills, tables")
-    _common(figure)
-    figure.add_argument("--setups", nargs="+", choices=tuple(FIGURE5), metavar="SETUP",
-                        help=f"a subset of {', '.join(FIGURE5)} (default all)")
-    _temporal(figure)
-    figure.set_defaults(run=run_figure5, frames=24)
+    helps = {"figure5": "paper IV Figure 5 and Table 1: its five set-ups, video, stills, tables",
+             "figure9": "paper IV Figure 9: the five set-ups with one-bounce indirect light (Sponza-like atrium)"}
+    for name, (setups, scene) in PAPER_FIGURES.items():
+        figure = commands.add_parser(name, help=helps[name])
+        _common(figure, scene=scene)
+        figure.add_argument("--setups", nargs="+", choices=tuple(setups), metavar="SETUP",
+                            help=f"a subset of {', '.join(setups)} (default all)")
+        _temporal(figure)
+        figure.set_defaults(run=run_figure, figure=name, frames=24)
 
 
-def _common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scene", choices=SCENES, default="hairball", help="test scene (default hairball)")
+def _common(parser: argparse.ArgumentParser, scene: str = "hairball") -> None:
+    parser.add_argument("--scene", choices=SCENES, default=scene, help=f"test scene (default {scene})")
     parser.add_argument("--frames", type=integer(2, 10_000), default=10)
     parser.add_argument("--width", type=integer(16, 4096), default=96)
     parser.add_argument("--height", type=integer(12, 4096), default=72)
@@ -88,7 +92,7 @@ def run_one(args: argparse.Namespace) -> int:
                  temporal_alpha=alpha, indirect_alpha=args.indirect, clamp=args.clamp, history=args.history,
                  seed=args.seed)
     print("rendering the reference …", file=sys.stderr)
-    refs = reference(sequence, args.reference_spp)
+    refs = reference(sequence, args.reference_spp, indirect=args.indirect is not None)
     metrics = evaluate(result, refs)
     write_frames(out, result.frames, args.technique)
     write_video(out / f"{args.technique}.mp4", result.frames, scale=2)
@@ -127,29 +131,29 @@ def run_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_figure5(args: argparse.Namespace) -> int:
+def run_figure(args: argparse.Namespace) -> int:
     from scatterlab.files import write_atomically
-    from scatterlab.stable.runner import figure5
-    from scatterlab.stable.tables import figure5_tables
+    from scatterlab.stable.runner import paper_figure
+    from scatterlab.stable.tables import figure_tables
     from scatterlab.stable.videos import side_by_side, still_panel, write_frames, write_video
 
     out, sequence = _prepare(args)
-    result = figure5(sequence, reference_spp=args.reference_spp, seed=args.seed, setups=args.setups, progress=True,
-                     clamp=args.clamp, history=args.history)
+    result = paper_figure(sequence, args.figure, reference_spp=args.reference_spp, seed=args.seed, setups=args.setups,
+                          progress=True, clamp=args.clamp, history=args.history)
     if not result.rows:
         print("scatterlab: interrupted before a set-up finished: nothing written", file=sys.stderr)
         return 130
     for name, frames in result.frames.items():
         write_frames(out, frames, name)
     runs = {**result.frames, "reference": result.reference}
-    write_video(out / "figure5.mp4", side_by_side(runs), scale=2)
+    write_video(out / f"{args.figure}.mp4", side_by_side(runs), scale=2)
     labels = {r["technique"]: f"{r['label']}\nCPBD {r['cpbd']:.3f}" for r in result.rows}
     still_panel(out / "still.png", {labels.get(n, n): frames[-1] for n, frames in runs.items()})
-    tables = figure5_tables(result.rows, sequence.cameras[0])
+    tables = figure_tables(result.rows, sequence.cameras[0], f"Figure {args.figure.removeprefix('figure')}")
     write_atomically(out / "tables.md", lambda tmp: tmp.write_text(tables), overwrite=True)
     write_atomically(out / "metrics.json", lambda tmp: tmp.write_text(json.dumps(result.rows, indent=2) + "\n"),
                      overwrite=True)
-    print(f"wrote {out}/<set-up>-*.png, figure5.mp4, still.png, tables.md, metrics.json"
+    print(f"wrote {out}/<set-up>-*.png, {args.figure}.mp4, still.png, tables.md, metrics.json"
           + ("" if result.complete else " (interrupted: the finished set-ups only)"), file=sys.stderr)
     if args.json:
         json.dump(result.rows, sys.stdout)

@@ -9,18 +9,10 @@ import numpy as np
 
 from scatterlab.stable.cache import slots
 from scatterlab.stable.camera import PinholeCamera
-from scatterlab.stable.pipeline import (
-    BACKGROUND,
-    FAR_M,
-    Glossy,
-    Light,
-    RigidMotion,
-    add_time,
-    occluded_before,
-    reconstruct,
-    shade,
-    trace,
-)
+from scatterlab.stable.materials import Glossy, Materials, MaterialTable, material_table
+from scatterlab.stable.pipeline import RigidMotion, add_time, reconstruct
+from scatterlab.stable.rays import FAR_M, occluded_before, trace
+from scatterlab.stable.shading import BACKGROUND, Light, one_bounce, shade
 
 
 def pixel_points(scene, camera: PinholeCamera, motion: RigidMotion | None = None,
@@ -38,9 +30,7 @@ def pixel_points(scene, camera: PinholeCamera, motion: RigidMotion | None = None
     if motion is None or previous_matrices is None:
         return points
     ids = np.where(hit, motion.ids(addresses), 0)
-    local = motion.to_object(points, ids)
-    before = previous_matrices[ids]
-    return np.einsum("nij,nj->ni", before[:, :3, :3], local) + before[:, :3, 3]
+    return motion.to_world(motion.to_object(points, ids), ids, matrices=previous_matrices)
 
 
 def sample_pattern(spp: int) -> np.ndarray:
@@ -52,14 +42,16 @@ def sample_pattern(spp: int) -> np.ndarray:
     return np.array([[(i + 0.5) / spp, halton(i, 2)] for i in range(spp)])
 
 
-def supersample(scene, camera: PinholeCamera, light: Light, material: Glossy = Glossy(), *, spp: int = 1,
-                jitter: bool = True, rng: np.random.Generator | None = None,
-                offsets: np.ndarray | None = None, timings: dict | None = None) -> np.ndarray:
+def supersample(scene, camera: PinholeCamera, light: Light, materials: MaterialTable | Materials | Glossy = Glossy(), *,
+                spp: int = 1, jitter: bool = True, rng: np.random.Generator | None = None,
+                offsets: np.ndarray | None = None, indirect: bool = False, timings: dict | None = None) -> np.ndarray:
     """The baseline: spp camera rays per pixel on a fixed pattern (:func:`sample_pattern`), each
     jittered within its stratum when ``jitter``, reconstructed with SRT's filter.
 
     ``offsets`` (spp, 2) in [0, 1)² overrides the pattern (the same for every pixel), e.g.
-    a per-frame Halton jitter for temporal antialiasing. ``timings`` (ms) receives the phases
+    a per-frame Halton jitter for temporal antialiasing. ``indirect`` adds a fresh one-bounce estimate
+    per sample (:func:`~scatterlab.stable.shading.one_bounce`, directions from ``rng``: a generator that
+    advances gives new noise each frame, a fresh fixed one the same noise, as a reference video wants). ``timings`` (ms) receives the phases
     "shading" (camera rays, shadow rays, shading) and "reconstruction", as in paper IV Table 1.
     """
     rng = rng or np.random.default_rng(0)
@@ -75,9 +67,13 @@ def supersample(scene, camera: PinholeCamera, light: Light, material: Glossy = G
         offsets = offsets + rng.uniform(-0.5, 0.5, offsets.shape) / np.sqrt(len(grid))
     xy = (base[:, None, :] + offsets).reshape(-1, 2)
     eye = np.asarray(camera.eye, np.float64)
-    hit, _, points, normals = trace(scene, np.broadcast_to(eye, (len(xy), 3)), camera.directions(xy))
+    table = material_table(scene, materials)
+    hit, _, points, normals, shapes = trace(scene, np.broadcast_to(eye, (len(xy), 3)), camera.directions(xy), shapes=True)
     colours = np.broadcast_to(BACKGROUND, (len(xy), 3)).copy()
-    colours[hit] = shade(scene, points[hit], normals[hit], eye, light, material)
+    index = table.index(shapes[hit])
+    colours[hit] = shade(scene, points[hit], normals[hit], index, eye, light, table)
+    if indirect:  # one pair of numbers per sample, drawn for all of them: a fixed generator gives fixed noise
+        colours[hit] += one_bounce(scene, points[hit], normals[hit], index, eye, light, table, rng.random((len(xy), 2))[hit])
     shaded = time.perf_counter()
     image, _ = reconstruct(xy, colours, width, height)
     add_time(timings, "shading", tick, shaded)
@@ -100,11 +96,14 @@ class TemporalAntialiasing:
     frame's Halton (2, 3) point within their stratum, blended over time with colour clamping
     (paper IV §6: α = 0.1, "full temporal antialiasing by including sample jittering")."""
 
-    def __init__(self, scene, light: Light, material: Glossy = Glossy(), *, spp: int = 1, alpha: float = 0.1,
-                 motion: RigidMotion | None = None, clamp: str = "variance", history: str = "bilinear") -> None:
+    def __init__(self, scene, light: Light, materials: MaterialTable | Materials | Glossy = Glossy(), *, spp: int = 1,
+                 alpha: float = 0.1, motion: RigidMotion | None = None, clamp: str = "variance",
+                 history: str = "bilinear", indirect: bool = False, seed: int = 0) -> None:
         from scatterlab.stable.temporal import TemporalIntegrator
 
-        self.scene, self.light, self.material, self.spp = scene, light, material, spp
+        self.scene, self.light, self.spp = scene, light, spp
+        self.table = material_table(scene, materials)
+        self.indirect, self.rng = indirect, np.random.default_rng(seed)
         self.integrate = TemporalIntegrator(alpha, clamp, history)
         self.motion = motion  # when objects move: whoever moves them updates this
         self.previous = None if motion is None else motion.matrices.copy()
@@ -119,7 +118,8 @@ class TemporalAntialiasing:
 
     def frame(self, camera: PinholeCamera, *, timings: dict | None = None) -> np.ndarray:
         self.index += 1
-        current = supersample(self.scene, camera, self.light, self.material, offsets=self.offsets(), timings=timings)
+        current = supersample(self.scene, camera, self.light, self.table, offsets=self.offsets(), indirect=self.indirect,
+                              rng=self.rng, timings=timings)
         tick = time.perf_counter()
         history_at = pixel_points(self.scene, camera, self.motion, self.previous)
         if self.motion is not None:
@@ -134,8 +134,11 @@ class MartinReprojection:
     tracing"): one cached point per pixel, reprojected with the closest one winning, holes and
     occluded points re-traced through the pixel centre, re-shaded, then a 3-frame box filter."""
 
-    def __init__(self, scene, light: Light, material: Glossy = Glossy(), *, movable: tuple[str, ...] = ()) -> None:
-        self.scene, self.light, self.material = scene, light, material
+    def __init__(self, scene, light: Light, materials: MaterialTable | Materials | Glossy = Glossy(), *,
+                 movable: tuple[str, ...] = (), indirect: bool = False, seed: int = 0) -> None:
+        self.scene, self.light = scene, light
+        self.table = material_table(scene, materials)
+        self.indirect, self.rng = indirect, np.random.default_rng(seed)
         self.motion = RigidMotion(scene, movable)
         self.local_points = np.zeros((0, 3))
         self.ids = np.zeros(0, dtype=np.int64)
@@ -169,10 +172,15 @@ class MartinReprojection:
         all_ids = np.concatenate([self.ids[kept], hole_ids])
         all_xy = np.concatenate([xy[kept], holes])
         rays = all_points - eye
-        surface_hit, _, surface, normals = trace(self.scene, np.broadcast_to(eye, all_points.shape),
-                                                 rays / np.linalg.norm(rays, axis=1, keepdims=True))
+        surface_hit, _, surface, normals, shapes = trace(self.scene, np.broadcast_to(eye, all_points.shape),
+                                                         rays / np.linalg.norm(rays, axis=1, keepdims=True), shapes=True)
         colours = np.broadcast_to(BACKGROUND, all_points.shape).copy()
-        colours[surface_hit] = shade(self.scene, surface[surface_hit], normals[surface_hit], eye, self.light, self.material)
+        hit_points, hit_normals = surface[surface_hit], normals[surface_hit]
+        index = self.table.index(shapes[surface_hit])
+        colours[surface_hit] = shade(self.scene, hit_points, hit_normals, index, eye, self.light, self.table)
+        if self.indirect:
+            colours[surface_hit] += one_bounce(self.scene, hit_points, hit_normals, index, eye, self.light, self.table,
+                                               self.rng.random((len(hit_points), 2)))
         image = np.broadcast_to(BACKGROUND, (height * width, 3)).copy()
         _, flat, _ = slots(all_xy, width, height)
         image[flat] = colours

@@ -49,36 +49,48 @@ def slots(screen_xy: np.ndarray, width: int, height: int) -> tuple[np.ndarray, n
 
 
 def reproject(screen_xy: np.ndarray, occluded: np.ndarray, width: int, height: int) -> Reprojected:
-    """Store reprojected samples into the sub-pixel grid, one per sub-pixel (Algorithm 1).
+    """Store reprojected samples into the sub-pixel grid, one per sub-pixel (Algorithm 1), as one
+    Dr.Jit kernel: a minimum scatter of the packed key (occluded, source index) per sub-pixel slot
+    picks each slot's winner, an OR scatter of the winners' bits builds the masks.
 
     ``screen_xy``: (N, 2) positions of the cached samples in the current frame, already
     transformed by their object's current transform and the current camera; off-screen
     or non-finite positions are clipped. ``occluded``: (N,) the samples' occlusion state.
+    ``kept`` lists the winners in source order.
     """
+    from scatterlab.render.backend import mitsuba
+
+    mi = mitsuba()
+    import drjit as dr
+
     occluded = np.asarray(occluded, dtype=bool)
     if len(occluded) != len(screen_xy):
         raise ScatterLabError("one occlusion flag per sample is needed")
+    if len(occluded) >= 1 << 31:
+        raise ScatterLabError("at most 2³¹ − 1 cached samples fit the packed keys")
     inside, pixel, sub = slots(screen_xy, width, height)
-    source = np.nonzero(inside)[0]
-    slot = pixel[source] * SUBPIXELS + sub[source]
-    # sort by (slot, occluded, source index): the first entry of each slot wins
-    order = np.lexsort((source, occluded[source], slot))
-    slot_sorted = slot[order]
-    first = np.ones(len(order), dtype=bool)
-    first[1:] = slot_sorted[1:] != slot_sorted[:-1]
-    kept = source[order][first]
-    kept_pixel, kept_sub = pixel[kept], sub[kept]
-    masks = np.zeros(height * width, dtype=np.uint32)
-    bits = (np.uint32(1) << kept_sub.astype(np.uint32)) | np.where(
-        occluded[kept], np.uint32(1) << (kept_sub + SUBPIXELS).astype(np.uint32), np.uint32(0))
-    np.bitwise_or.at(masks, kept_pixel, bits.astype(np.uint32))
-    return Reprojected(masks.reshape(height, width), kept, kept_pixel, kept_sub)
+    if not inside.any():  # (Dr.Jit has no empty kernels)
+        empty = np.zeros(0, np.int64)
+        return Reprojected(np.zeros((height, width), np.uint32), empty, empty, empty)
+    source = dr.arange(mi.UInt32, len(occluded))
+    slot = mi.UInt32((pixel * SUBPIXELS + sub).astype(np.uint32))
+    active = mi.Bool(inside)
+    key = source | dr.select(mi.Bool(occluded), mi.UInt32(1 << 31), mi.UInt32(0))
+    best = dr.full(mi.UInt32, 0xFFFFFFFF, width * height * SUBPIXELS)
+    dr.scatter_reduce(dr.ReduceOp.Min, best, key, slot, active=active)
+    won = active & (dr.gather(mi.UInt32, best, slot, active) == key)
+    bits = (mi.UInt32(1) << (slot % SUBPIXELS)) | dr.select(key >= (1 << 31), mi.UInt32(1) << (slot % SUBPIXELS + SUBPIXELS),
+                                                            mi.UInt32(0))
+    masks = dr.zeros(mi.UInt32, width * height)
+    dr.scatter_reduce(dr.ReduceOp.Or, masks, bits, slot // SUBPIXELS, active=won)
+    dr.eval(masks, won)
+    kept = np.nonzero(np.asarray(won, dtype=bool))[0]
+    return Reprojected(np.asarray(masks, np.uint32).reshape(height, width), kept, pixel[kept], sub[kept])
 
 
 def popcount(values: np.ndarray) -> np.ndarray:
     """Number of set bits of each uint32."""
-    v = np.asarray(values, dtype=np.uint32)
-    return np.unpackbits(v.view(np.uint8).reshape(v.shape + (4,)), axis=-1).sum(axis=-1)
+    return np.bitwise_count(np.asarray(values, dtype=np.uint32)).astype(np.int64)
 
 
 def unoccluded(masks: np.ndarray) -> np.ndarray:
@@ -126,50 +138,70 @@ def analyse(masks: np.ndarray, d_target: float, d_tolerance: float, rng: np.rand
             *, jitter: float = 0.2) -> Analysis:
     """Add or remove unoccluded samples per pixel to bring the local density within bounds.
 
-    One sample per pass over the pixels that still need a change (at most max |ΔN| passes,
-    each vectorised over those pixels). ``jitter`` (< 0.5, in sub-pixels) is the random offset
-    of a new sample from the centre of its sub-pixel, so the position always falls in the
-    sub-pixel whose bit is set.
+    ΔN (Eq. 1) in numpy, then one Dr.Jit kernel, a thread per pixel that needs a change, which
+    adds or removes one sample per pass (|ΔN| passes): it picks the fullest stratum
+    to remove from or the emptiest to add to, and a sub-pixel in it, ties broken at random by the
+    thread's PCG32 stream (seeded from ``rng``). The bits that changed are the removals and
+    additions. ``jitter`` (< 0.5, in sub-pixels) is the random offset of a new sample from the
+    centre of its sub-pixel, so the position always falls in the sub-pixel whose bit is set.
     """
-    masks = np.asarray(masks, dtype=np.uint32).copy()
-    height, width = masks.shape
+    initial = np.asarray(masks, dtype=np.uint32).reshape(-1)
+    height, width = np.shape(masks)
     delta = delta_n(density(masks), d_target, d_tolerance)
-    flat_masks, flat_delta = masks.reshape(-1), delta.reshape(-1)
-    pending = np.nonzero(flat_delta)[0]
-    done = np.zeros(len(pending), dtype=bool)
-    added_pixel, added_sub, removed_pixel, removed_sub = [], [], [], []
-    bit_of = (np.uint32(1) << np.arange(SUBPIXELS, dtype=np.uint32))[None, :]
-    for step in range(int(np.abs(flat_delta).max(initial=0))):
-        live = ~done & (np.abs(flat_delta[pending]) > step)
-        pixels = pending[live]
-        if not len(pixels):
-            break
-        m = flat_masks[pixels]
-        remove = flat_delta[pixels] < 0
-        available = np.where(remove, unoccluded(m), ~m & np.uint32(OCCUPANCY_BITS))
-        counts = np.stack([popcount(unoccluded(m) & STRATUM_BITS[b]) for b in range(4)], axis=1).astype(float)
-        has = np.stack([(available & STRATUM_BITS[b]) != 0 for b in range(4)], axis=1)
-        # fullest stratum to remove from, emptiest to add to; random tie-breaks
-        score = np.where(remove[:, None], counts, -counts) + rng.uniform(0, 0.5, counts.shape)
-        score[~has] = -np.inf
-        stuck = ~has.any(axis=1)  # nothing left to remove / no free sub-pixel
-        stratum = np.argmax(score, axis=1)
-        candidates = (available[:, None] & STRATUM_BITS[stratum][:, None] & bit_of) != 0
-        keys = np.where(candidates, rng.random(candidates.shape), -1.0)
-        sub = np.argmax(keys, axis=1)
-        go = ~stuck
-        bits = (np.uint32(1) << sub.astype(np.uint32))
-        flat_masks[pixels[go & remove]] &= ~bits[go & remove]
-        flat_masks[pixels[go & ~remove]] |= bits[go & ~remove]
-        removed_pixel.append(pixels[go & remove])
-        removed_sub.append(sub[go & remove])
-        added_pixel.append(pixels[go & ~remove])
-        added_sub.append(sub[go & ~remove])
-        done[np.nonzero(live)[0][stuck]] = True
-    cat = lambda parts: np.concatenate(parts).astype(np.int64) if parts else np.zeros(0, np.int64)  # noqa: E731
-    added_pixel, added_sub = cat(added_pixel), cat(added_sub)
+    flat_masks = initial.copy()
+    pending = np.nonzero(delta.reshape(-1))[0]
+    if len(pending):
+        flat_masks[pending] = _change_samples(initial[pending], delta.reshape(-1)[pending], rng)
+    occupancy = np.uint32(OCCUPANCY_BITS)
+    added_pixel, added_sub = _set_bits(flat_masks & ~initial & occupancy)
+    removed_pixel, removed_sub = _set_bits(initial & ~flat_masks & occupancy)
     sy, sx = np.divmod(added_sub, M)
     py, px = np.divmod(added_pixel, width)
     offset = rng.uniform(-jitter, jitter, size=(len(added_pixel), 2))
     added = np.stack([px + (sx + 0.5 + offset[:, 0]) / M, py + (sy + 0.5 + offset[:, 1]) / M], axis=1)
-    return Analysis(masks, added.reshape(-1, 2), added_pixel, added_sub, cat(removed_pixel), cat(removed_sub), delta)
+    return Analysis(flat_masks.reshape(height, width), added.reshape(-1, 2), added_pixel, added_sub, removed_pixel,
+                    removed_sub, delta)
+
+
+def _set_bits(bits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(pixel, sub-pixel) of every set occupancy bit of per-pixel masks."""
+    pixels = np.nonzero(bits)[0]
+    row, sub = np.nonzero((bits[pixels, None] >> np.arange(SUBPIXELS, dtype=np.uint32)[None, :]) & np.uint32(1))
+    return pixels[row].astype(np.int64), sub.astype(np.int64)
+
+
+def _change_samples(masks: np.ndarray, delta: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """The kernel of :func:`analyse`: each pixel's mask after |ΔN| additions (ΔN > 0) or removals.
+    A symbolic loop, so the kernel is traced and compiled once whatever the largest |ΔN|."""
+    from scatterlab.render.backend import mitsuba
+
+    mi = mitsuba()
+    import drjit as dr
+
+    count = len(masks)
+    steps, remove = mi.Int32(np.abs(delta).astype(np.int32)), mi.Bool(delta < 0)
+    random = mi.PCG32(size=count, initstate=mi.UInt64(rng.integers(0, 2**63, count, dtype=np.uint64)),
+                      initseq=mi.UInt64(np.arange(count, dtype=np.uint64)))
+
+    def one_change(step, m, random):
+        unoccluded_bits = m & OCCUPANCY_BITS & ~(m >> SUBPIXELS)
+        available = dr.select(remove, unoccluded_bits, ~m & OCCUPANCY_BITS)
+        # fullest stratum to remove from, emptiest to add to; random tie-breaks
+        best_score, candidates = mi.Float(-1e9), mi.UInt32(0)
+        for stratum in STRATUM_BITS.tolist():
+            filled = mi.Float(dr.popcnt(unoccluded_bits & stratum))
+            score = dr.select(remove, filled, -filled) + 0.5 * random.next_float32()
+            better = ((available & stratum) != 0) & (score > best_score)
+            best_score, candidates = dr.select(better, score, best_score), dr.select(better, available & stratum, candidates)
+        # a uniformly chosen one of the stratum's candidate sub-pixels: clear the lowest set bit k times
+        k = mi.UInt32(dr.minimum(random.next_float32() * mi.Float(dr.popcnt(candidates)), 3.0))
+        for i in range(3):
+            candidates = dr.select(k > i, candidates & (candidates - 1), candidates)
+        bit = candidates & (~candidates + 1)  # its lowest set bit; 0 when nothing is left to remove or free
+        m = dr.select(remove, m & ~bit, m | bit)
+        return step + 1, m, random
+
+    _, m, _ = dr.while_loop(state=(mi.Int32(0), mi.UInt32(masks.astype(np.uint32)), random),
+                            cond=lambda step, m, random: step < steps, body=one_change)
+    dr.eval(m)
+    return np.asarray(m, np.uint32)

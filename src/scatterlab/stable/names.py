@@ -20,3 +20,16 @@ FIGURE5 = {
     "srt2_ti": ("Stable ray tracing, 2 spp + TI", {"technique": "srt", "target_density": 2.0, "temporal_alpha": 0.25}),
     "ss32": ("Supersampling, 32 spp", {"technique": "supersampling", "spp": 32, "jitter": False}),
 }
+#: Paper IV Figure 9 (§6.1, the Sponza application), with one-bounce diffuse indirect light in every set-up:
+#: SRT averages it per stable sample (EMA 0.1), supersampling draws it afresh per sample and frame.
+FIGURE9 = {
+    "ss2": ("Supersampling, 2 spp", {"technique": "supersampling", "spp": 2, "jitter": False, "indirect_alpha": 0.1}),
+    "ss2_taa": ("Supersampling, 2 spp + TAA", {"technique": "taa", "spp": 2, "temporal_alpha": 0.1,
+                                              "indirect_alpha": 0.1}),
+    "srt1": ("Stable ray tracing, 1 spp", {"technique": "srt", "target_density": 1.0, "indirect_alpha": 0.1}),
+    "srt1_ti": ("Stable ray tracing, 1 spp + TI", {"technique": "srt", "target_density": 1.0, "temporal_alpha": 0.25,
+                                                   "indirect_alpha": 0.1}),
+    "ss32": ("Supersampling, 32 spp", {"technique": "supersampling", "spp": 32, "jitter": False, "indirect_alpha": 0.1}),
+}
+#: The paper's figures by CLI command: (set-ups, the scene they are shown on).
+PAPER_FIGURES = {"figure5": (FIGURE5, "hairball"), "figure9": (FIGURE9, "atrium")}

@@ -35,6 +35,8 @@ def run(sequence: Sequence, technique: str, *, spp: int = 1, target_density: flo
     ``spp``: samples per pixel of supersampling and of TAA; ``jitter``: whether supersampling
     jitters them; ``temporal_alpha``: the blend weight of temporal integration on SRT's or
     supersampling's output (TAA always integrates, with α = ``temporal_alpha`` or 0.1);
+    ``indirect_alpha``: add one-bounce diffuse indirect light (paper IV §6.1), which SRT averages per
+    stable sample with this EMA weight and the other techniques estimate afresh per sample and frame;
     ``clamp`` and ``history``: the history clamp and resampling filter (:data:`~scatterlab.stable.temporal.CLAMPS`,
     :data:`~scatterlab.stable.temporal.HISTORY_FILTERS`); ``progress``
     is called with the number of frames done; when ``stop()`` turns true the run ends after the
@@ -44,13 +46,15 @@ def run(sequence: Sequence, technique: str, *, spp: int = 1, target_density: flo
         raise ScatterLabError(f"technique must be one of {', '.join(TECHNIQUES)}, got {technique!r}")
     rng = np.random.default_rng(seed)
     integrate = TemporalIntegrator(temporal_alpha, clamp, history) if temporal_alpha is not None and technique != "taa" else None
-    material = sequence.material
-    srt = StableRayTracer(sequence.scene, sequence.light, material, d_target=target_density, d_tolerance=tolerance,
-                          seed=seed, movable=sequence.movable, indirect_alpha=indirect_alpha)
-    taa = TemporalAntialiasing(sequence.scene, sequence.light, material, spp=spp, alpha=temporal_alpha or 0.1,
-                               motion=srt.motion, clamp=clamp, history=history)
+    indirect = indirect_alpha is not None
+    srt = StableRayTracer(sequence.scene, sequence.light, sequence.materials, d_target=target_density,
+                          d_tolerance=tolerance, seed=seed, movable=sequence.movable, indirect_alpha=indirect_alpha)
+    table = srt.table
+    taa = TemporalAntialiasing(sequence.scene, sequence.light, table, spp=spp, alpha=temporal_alpha or 0.1,
+                               motion=srt.motion, clamp=clamp, history=history, indirect=indirect, seed=seed)
     previous = srt.motion.matrices.copy()  # object placement of the last frame, for temporal integration
-    martin = MartinReprojection(sequence.scene, sequence.light, material, movable=sequence.movable)
+    martin = MartinReprojection(sequence.scene, sequence.light, table, movable=sequence.movable, indirect=indirect,
+                                seed=seed)
     frames, phases, start = [], {}, time.perf_counter()
     for index, camera in enumerate(sequence.cameras):
         srt.motion.set(sequence.transforms_at(index))  # every technique sees the objects where they are now
@@ -65,7 +69,8 @@ def run(sequence: Sequence, technique: str, *, spp: int = 1, target_density: flo
         elif technique == "martin":
             image = martin.frame(camera)
         else:
-            image = supersample(sequence.scene, camera, light, material, spp=spp, jitter=jitter, rng=rng, timings=phases)
+            image = supersample(sequence.scene, camera, light, table, spp=spp, jitter=jitter, rng=rng, indirect=indirect,
+                                timings=phases)
         if integrate is not None:
             tick = time.perf_counter()
             if technique == "srt":  # its samples' own motion vectors
@@ -84,17 +89,21 @@ def run(sequence: Sequence, technique: str, *, spp: int = 1, target_density: flo
     return Run(technique, frames, seconds / count * 1e3, {k: v / count for k, v in phases.items()})
 
 
-def reference(sequence: Sequence, spp: int = 36, *, progress: Callable[[int], None] | None = None) -> list[np.ndarray]:
-    """A converged-enough reference video along the same path (fixed stratified pattern); ``progress``
-    is called with the number of frames done."""
+def reference(sequence: Sequence, spp: int = 36, *, indirect: bool = False,
+              progress: Callable[[int], None] | None = None) -> list[np.ndarray]:
+    """A converged-enough reference video along the same path (fixed stratified pattern), with one-bounce
+    indirect light when ``indirect`` (the same random numbers every frame, so that its remaining noise
+    does not flicker); ``progress`` is called with the number of frames done."""
+    from scatterlab.stable.materials import MaterialTable
     from scatterlab.stable.pipeline import RigidMotion
 
     motion = RigidMotion(sequence.scene, sequence.movable)
+    table = MaterialTable(sequence.scene, sequence.materials)
     frames = []
     for index, camera in enumerate(sequence.cameras):
         motion.set(sequence.transforms_at(index))
-        frames.append(supersample(sequence.scene, camera, sequence.light_at(index), sequence.material, spp=spp,
-                                  jitter=False))
+        frames.append(supersample(sequence.scene, camera, sequence.light_at(index), table, spp=spp, jitter=False,
+                                  indirect=indirect, rng=np.random.default_rng(0)))
         if progress is not None:
             progress(index + 1)
     return frames
@@ -130,8 +139,8 @@ def evaluate(result: Run, reference_frames: list[np.ndarray]) -> dict:
 
 
 @dataclass
-class Figure5:
-    """Paper IV Figure 5 on a sequence: a metrics row per set-up (:data:`~scatterlab.stable.names.FIGURE5`,
+class PaperFigure:
+    """One of paper IV's figures on a sequence: a metrics row per set-up (:data:`~scatterlab.stable.names.PAPER_FIGURES`,
     plus its ``label``), each set-up's frames and the reference's; ``complete`` is false when it was stopped
     early (then ``rows`` and ``frames`` hold the set-ups that finished)."""
 
@@ -141,9 +150,10 @@ class Figure5:
     complete: bool
 
 
-def figure5(sequence: Sequence, *, reference_spp: int = 36, seed: int = 0, setups: tuple[str, ...] | None = None,
-            progress: bool = False, **temporal) -> Figure5:
-    """Every set-up of paper IV Figure 5 along ``sequence``, measured against one reference; ``temporal``
+def paper_figure(sequence: Sequence, figure: str = "figure5", *, reference_spp: int = 36, seed: int = 0,
+                 setups: tuple[str, ...] | None = None, progress: bool = False, **temporal) -> PaperFigure:
+    """Every set-up of paper IV's ``figure`` (Figure 5, or Figure 9 with indirect light) along ``sequence``,
+    measured against one reference (with indirect light when the set-ups have it); ``temporal``
     (``clamp``, ``history``) goes to every :func:`run`.
 
     Ctrl-C stops after the current frame and returns the set-ups that finished (``complete`` false).
@@ -151,25 +161,29 @@ def figure5(sequence: Sequence, *, reference_spp: int = 36, seed: int = 0, setup
     from tqdm import tqdm
 
     from scatterlab.render.progressive import deferred_interrupt
-    from scatterlab.stable.names import FIGURE5
+    from scatterlab.stable.names import PAPER_FIGURES
 
-    names = tuple(setups or FIGURE5)
-    unknown = [n for n in names if n not in FIGURE5]
+    if figure not in PAPER_FIGURES:
+        raise ScatterLabError(f"unknown figure {figure!r}; choose from {', '.join(PAPER_FIGURES)}")
+    registry = PAPER_FIGURES[figure][0]
+    names = tuple(setups or registry)
+    unknown = [n for n in names if n not in registry]
     if unknown:
-        raise ScatterLabError(f"unknown set-up {', '.join(unknown)}; choose from {', '.join(FIGURE5)}")
+        raise ScatterLabError(f"unknown set-up {', '.join(unknown)}; choose from {', '.join(registry)}")
+    indirect = any(registry[n][1].get("indirect_alpha") is not None for n in names)
     count = len(sequence.cameras)
     rows, frames = [], {}
     with deferred_interrupt() as interrupt, tqdm(total=count * (len(names) + 1), unit="frame", disable=not progress,
                                                  desc="reference") as bar:
-        refs = reference(sequence, reference_spp, progress=lambda k: bar.update(k - bar.n))
+        refs = reference(sequence, reference_spp, indirect=indirect, progress=lambda k: bar.update(k - bar.n))
         for name in names:
-            label, options = FIGURE5[name]
+            label, options = registry[name]
             bar.set_description(name)
             done = bar.n
             result = run(sequence, seed=seed, progress=lambda k: bar.update(done + k - bar.n),
                          stop=lambda: interrupt.requested, **options, **temporal)
             if len(result.frames) < count:
-                return Figure5(rows, frames, refs, complete=False)
+                return PaperFigure(rows, frames, refs, complete=False)
             frames[name] = result.frames
             rows.append({**evaluate(result, refs), "technique": name, "label": label})
-    return Figure5(rows, frames, refs, complete=True)
+    return PaperFigure(rows, frames, refs, complete=True)

@@ -9,13 +9,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from scatterlab.stable.camera import PinholeCamera
-from scatterlab.stable.pipeline import Glossy, Light
+from scatterlab.stable.materials import Glossy, Materials
+from scatterlab.stable.shading import Light
 
 
 @dataclass(frozen=True)
 class Sequence:
-    """A scene, its light, one camera per frame, and per frame the transforms of the
-    ``movable`` shapes (object-to-world 4 × 4 matrices by shape name)."""
+    """A scene, its light, one camera per frame, per frame the transforms of the ``movable``
+    shapes (object-to-world 4 × 4 matrices by shape name) and the light, and the shapes' materials."""
 
     scene: object
     light: Light
@@ -23,7 +24,7 @@ class Sequence:
     movable: tuple[str, ...] = ()
     transforms: list[dict] = field(default_factory=list)
     lights: list[Light] = field(default_factory=list)
-    material: Glossy = field(default_factory=Glossy)
+    materials: Materials = field(default_factory=Materials)
 
     def transforms_at(self, frame: int) -> dict:
         return self.transforms[frame] if self.transforms else {}
@@ -133,21 +134,50 @@ def text(*, frames: int = 10, width: int = 96, height: int = 72) -> Sequence:
                       texture=_text_texture("ScatterLab\nstable ray tracing\n0123456789"))
     cameras = [PinholeCamera((-0.3 + 0.015 * k, -1.6, 0.5), (0.0 + 0.015 * k, 0.0, 0.0), 35.0, width, height)
                for k in range(frames)]
-    return Sequence(scene, Light((0.0, -0.5, 2.0), 8.0), cameras, material=material)
+    return Sequence(scene, Light((0.0, -0.5, 2.0), 8.0), cameras, materials=Materials(material))
 
 
-def atrium(*, frames: int = 10, width: int = 96, height: int = 72, columns: int = 8) -> Sequence:
-    """A courtyard ringed by columns with a light moving around it; the camera walks in slowly."""
+def _tiles(size_m: float, dark: tuple[float, float, float]) -> object:
+    """A function world point → RGB multiplier: square floor tiles of side ``size_m``, alternately 1 and ``dark``."""
+    dark = np.asarray(dark, np.float64)
+
+    def lookup(points: np.ndarray) -> np.ndarray:
+        parity = (np.floor(points[:, 0] / size_m) + np.floor(points[:, 1] / size_m)) % 2
+        return np.where(parity[:, None] > 0, dark[None], 1.0)
+
+    return lookup
+
+
+#: The atrium's materials (paper IV Fig. 9's Sponza in miniature): tiled floor, sandstone and terracotta
+#: columns, an ochre back wall (diffuse, so it bounces coloured light), a glossy blue plinth.
+SANDSTONE, TERRACOTTA = Glossy((0.75, 0.68, 0.55), 0.05, 10.0), Glossy((0.7, 0.3, 0.18), 0.05, 10.0)
+
+
+def atrium(*, frames: int = 10, width: int = 96, height: int = 72, columns: int = 8,
+           light_rad_per_frame: float = 0.1) -> Sequence:
+    """A courtyard ringed by columns, an ochre wall behind them, with a light circling it; the camera walks in.
+
+    Every shape has its own material (:data:`SANDSTONE`, :data:`TERRACOTTA`, tiled floor, glossy
+    plinth), so one-bounce indirect light carries colour (``stable figure9``). The light turns
+    ``light_rad_per_frame`` about the centre at 1.2 m radius (0.1: a turn in a second at 60 fps)."""
     from scatterlab.render.backend import mitsuba
 
     mi = mitsuba()
-    shapes = {"floor": {"type": "rectangle", "to_world": mi.ScalarTransform4f().scale(6)}}
+    shapes = {"floor": {"type": "rectangle", "to_world": mi.ScalarTransform4f().scale(6)},
+              "wall": {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([0, 3.0, 1.5])
+                       .rotate([1, 0, 0], 90).scale([6, 1.5, 1])}}
     for k in range(columns):
         angle = 2 * np.pi * k / columns
         shapes[f"column{k}"] = {"type": "cylinder", "radius": 0.12, "p0": [2.0 * np.cos(angle), 2.0 * np.sin(angle), 0.0],
                                 "p1": [2.0 * np.cos(angle), 2.0 * np.sin(angle), 2.5]}
     shapes["plinth"] = {"type": "cube", "to_world": mi.ScalarTransform4f().translate([0, 0, 0.3]).scale(0.3)}
     scene = mi.load_dict({"type": "scene", **shapes})
-    lights = [Light((1.2 * np.cos(0.3 * k), 1.2 * np.sin(0.3 * k), 2.2), 30.0) for k in range(frames)]
+    materials = Materials(Glossy(0.5, 0.1, 20.0), {
+        "floor": Glossy((0.7, 0.7, 0.68), 0.15, 30.0, texture=_tiles(0.5, (0.45, 0.4, 0.35))),
+        "wall": Glossy((0.8, 0.6, 0.3), 0.0, 1.0),
+        "plinth": Glossy((0.15, 0.25, 0.6), 0.5, 80.0),
+        **{f"column{k}": TERRACOTTA if k % 2 else SANDSTONE for k in range(columns)}})
+    lights = [Light((1.2 * np.cos(light_rad_per_frame * k), 1.2 * np.sin(light_rad_per_frame * k), 2.2), 30.0)
+              for k in range(frames)]
     cameras = [PinholeCamera((0.0, -4.5 + 0.04 * k, 1.4), (0.0, 0.0, 0.8), 55.0, width, height) for k in range(frames)]
-    return Sequence(scene, lights[0], cameras, lights=lights)
+    return Sequence(scene, lights[0], cameras, lights=lights, materials=materials)

@@ -1,4 +1,5 @@
-"""Paper IV's Figure 5 and Table 1 as Markdown tables, from the metric rows of :func:`scatterlab.stable.runner.figure5`."""
+"""Paper IV's Figure 5 (or 9) and Table 1 as Markdown tables, from the metric rows of
+:func:`scatterlab.stable.runner.paper_figure`."""
 
 from __future__ import annotations
 
@@ -8,11 +9,11 @@ TABLE1_COLUMNS = {"reprojection": ("reprojection",), "analysis": ("analysis",),
                   "temporal integration": ("temporal",)}
 
 
-def figure5_tables(rows: list[dict], camera) -> str:
-    """The quality table (Figure 5: CPBD sharpness, temporal error…) and the per-phase timings (Table 1),
+def figure_tables(rows: list[dict], camera, title: str = "Figure 5") -> str:
+    """The quality table (``title``: CPBD sharpness, temporal error…) and the per-phase timings (Table 1),
     with each set-up's total time as a ratio of the first supersampling set-up's."""
     size = f"{camera.width}×{camera.height}"
-    lines = [f"## Figure 5 ({size})", "",
+    lines = [f"## {title} ({size})", "",
              "| set-up | CPBD sharpness | temporal error | RMSE | blur effect |", "|---|---|---|---|---|"]
     lines += [f"| {r['label']} | {r['cpbd']:.3f} | {r['temporal_error']:.4f} | {r['rmse']:.4f} | {r['blur_effect']:.3f} |"
               for r in rows]
