@@ -127,3 +127,24 @@ def test_bad_densities_are_rejected():
         delta_n(np.zeros(1), 0.0, 0.5)
     with pytest.raises(ScatterLabError):
         reproject(np.zeros((2, 2)), [False], 1, 1)
+
+
+def test_analysis_picks_free_sub_pixels_uniformly():
+    """Ties are broken at random: one sample added to each of 16 000 empty pixels lands in each of the
+    16 sub-pixels with probability 1/16 (χ² over the counts, 15 degrees of freedom, p > 0.001), and to
+    partly filled pixels only on free sub-pixels of their emptiest stratum."""
+    from scipy.stats import chisquare
+
+    result = analyse(np.zeros((100, 160), np.uint32), d_target=1.0, d_tolerance=0.5, rng=np.random.default_rng(7))
+    counts = np.bincount(result.added_subpixel, minlength=SUBPIXELS)
+    assert counts.sum() == 16_000 and chisquare(counts).pvalue > 1e-3
+    masks = np.full((100, 160), sum(1 << int(s) for s in STRATA[0]) | (1 << int(STRATA[1][0])) | (1 << int(STRATA[2][0]))
+                    | (1 << int(STRATA[3][1])), np.uint32)  # strata 1–3 hold one sample each: add to one of them
+    result = analyse(masks, d_target=8.0, d_tolerance=0.5, rng=np.random.default_rng(8))
+    assert set(result.added_subpixel.tolist()) <= set(STRATA[1:].ravel().tolist()) - {int(STRATA[1][0]), int(STRATA[2][0]),
+                                                                                       int(STRATA[3][1])}
+    per_pixel = np.bincount(result.added_pixel, minlength=16_000)
+    # d = 7 everywhere, ΔN = 1: one sample per pixel, into strata 1–3 evenly (each 1/3 of 16 000)
+    assert (per_pixel == 1).all()
+    stratum = np.array([np.nonzero([s in STRATA[b] for b in range(4)])[0][0] for s in result.added_subpixel])
+    assert chisquare(np.bincount(stratum, minlength=4)[1:]).pvalue > 1e-3

@@ -105,15 +105,15 @@ def test_figure9_orderings_with_indirect_light_on_the_atrium():
     """Paper IV Figure 9 (its §6.1 application) at 96×72, 24 frames, seed 0: with one-bounce indirect
     light averaged per stable sample, SRT 1 spp flickers less than supersampling at 2 spp, which draws
     it afresh each frame, and SRT + TI stays sharper than SS 2 spp + TAA. Over seeds 0–4
-    (benchmarks/stable_figures.py --figure figure9): temporal error SS 2 − SRT 1 = 0.0232 ± 0.0006 and
-    CPBD(SRT 1 + TI) − CPBD(SS 2 + TAA) = 0.094 ± 0.007; the bounds are 5 sd below the means."""
+    (benchmarks/stable_figures.py --figure figure9): temporal error SS 2 − SRT 1 = 0.0233 ± 0.0007 and
+    CPBD(SRT 1 + TI) − CPBD(SS 2 + TAA) = 0.092 ± 0.011; the bounds are 5 sd below the means."""
     from scatterlab.stable.runner import paper_figure
     from scatterlab.stable.scenes import atrium
 
     result = paper_figure(atrium(frames=24), "figure9", seed=0, setups=("ss2", "ss2_taa", "srt1", "srt1_ti"))
     rows = {r["technique"]: r for r in result.rows}
-    assert rows["ss2"]["temporal_error"] - rows["srt1"]["temporal_error"] > 0.0232 - 5 * 0.0006, rows
-    assert rows["srt1_ti"]["cpbd"] - rows["ss2_taa"]["cpbd"] > 0.094 - 5 * 0.007, rows
+    assert rows["ss2"]["temporal_error"] - rows["srt1"]["temporal_error"] > 0.0233 - 5 * 0.0007, rows
+    assert rows["srt1_ti"]["cpbd"] - rows["ss2_taa"]["cpbd"] > 0.092 - 5 * 0.011, rows
     # TAA is the blurriest and SS 2 spp the sharpest, as in the paper (0.535 and 0.792)
     assert rows["ss2_taa"]["cpbd"] == min(r["cpbd"] for r in rows.values())
     assert rows["ss2"]["cpbd"] == max(r["cpbd"] for r in rows.values())

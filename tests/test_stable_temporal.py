@@ -70,10 +70,10 @@ def test_taa_converges_for_a_static_view_and_srt_flickers_less_than_supersamplin
 @pytest.mark.slow
 def test_figure5_orderings_on_the_hairball():
     """Paper IV Figure 5's orderings, its set-ups, at 96×72, 24 frames, the default seed. Over seeds 0–4
-    (docs/notes/stable-ray-tracing.md): CPBD(SRT 2 spp + TI) − CPBD(SS 4 spp + TAA) = 0.113 ± 0.024 (the
-    issue asks ≥ 0.05); temporal error of SS 4 spp minus SRT 2 spp + TI = 0.0267 ± 0.0009 (> 0);
-    CPBD(SRT 2 spp) − CPBD(SS 32 spp) = 0.025 ± 0.014, within the issue's 0.03 on average but not for
-    every seed (0.044 at seed 0), so the bound asserted is mean + 2.5 sd."""
+    (docs/notes/stable-ray-tracing.md): CPBD(SRT 2 spp + TI) − CPBD(SS 4 spp + TAA) = 0.107 ± 0.026 (the
+    issue asks ≥ 0.05); temporal error of SS 4 spp minus SRT 2 spp + TI = 0.0266 ± 0.0010 (> 0);
+    CPBD(SRT 2 spp) − CPBD(SS 32 spp) = 0.024 ± 0.012, within the issue's 0.03 on average but not for
+    every seed (0.045 at seed 3; 0.018 at seed 0, which is asserted against the issue's bound)."""
     from scatterlab.stable.runner import paper_figure
     from scatterlab.stable.scenes import hairball
 
@@ -82,7 +82,7 @@ def test_figure5_orderings_on_the_hairball():
     assert result.complete and list(rows) == ["ss4", "ss4_taa", "srt2", "srt2_ti", "ss32"]
     assert rows["srt2_ti"]["cpbd"] - rows["ss4_taa"]["cpbd"] >= 0.05, rows
     assert rows["srt2_ti"]["temporal_error"] < rows["ss4"]["temporal_error"] - 0.02, rows
-    assert abs(rows["srt2"]["cpbd"] - rows["ss32"]["cpbd"]) < 0.025 + 2.5 * 0.014, rows
+    assert abs(rows["srt2"]["cpbd"] - rows["ss32"]["cpbd"]) < 0.03, rows
     # TAA is the blurriest, as in the paper (0.661 against 0.78–0.81 for the others)
     assert rows["ss4_taa"]["cpbd"] == min(r["cpbd"] for r in rows.values())
 

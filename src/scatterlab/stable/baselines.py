@@ -51,8 +51,9 @@ def supersample(scene, camera: PinholeCamera, light: Light, materials: MaterialT
     ``offsets`` (spp, 2) in [0, 1)² overrides the pattern (the same for every pixel), e.g.
     a per-frame Halton jitter for temporal antialiasing. ``indirect`` adds a fresh one-bounce estimate
     per sample (:func:`~scatterlab.stable.shading.one_bounce`, directions from ``rng``: a generator that
-    advances gives new noise each frame, a fresh fixed one the same noise, as a reference video wants). ``timings`` (ms) receives the phases
-    "shading" (camera rays, shadow rays, shading) and "reconstruction", as in paper IV Table 1.
+    advances gives new noise each frame, a fresh fixed one the same noise, as a reference video wants).
+    ``timings`` (ms) receives the phases "shading" (camera rays, shadow rays, shading) and
+    "reconstruction", as in paper IV Table 1.
     """
     rng = rng or np.random.default_rng(0)
     width, height = camera.width, camera.height

@@ -217,8 +217,8 @@ class StableRayTracer:
             return {"occluded": np.zeros(0, bool), "occluder_points": empty, "occluder_normals": empty,
                     "occluder_shapes": np.zeros(0, np.int64), "new_points": empty, "new_normals": empty,
                     "new_background": np.zeros(0, bool), "new_shapes": np.zeros(0, np.int64)}
-        ray = mi.Ray3f(mi.Point3f(*np.broadcast_to(eye, directions.shape).astype(np.float32).T),
-                       mi.Vector3f(*directions.astype(np.float32).T))
+        origin = mi.Point3f(*(dr.opaque(mi.Float, float(c)) for c in eye))  # one origin for all rays, opaque so
+        ray = mi.Ray3f(origin, mi.Vector3f(*directions.astype(np.float32).T))  # a new eye does not recompile
         ray.maxt = mi.Float(np.minimum(maxt, 3.4e38).astype(np.float32))
         si = self.scene.ray_intersect(ray)
         valid = si.is_valid()
