@@ -3,14 +3,13 @@ and Martin et al. 2002 reprojection — measured in the same framework (paper IV
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 
 from scatterlab.stable.cache import slots
 from scatterlab.stable.camera import PinholeCamera
 from scatterlab.stable.materials import Glossy, Materials, MaterialTable, material_table
-from scatterlab.stable.pipeline import RigidMotion, add_time, reconstruct
+from scatterlab.stable.pipeline import RigidMotion, add_time, phase_clock, reconstruct
 from scatterlab.stable.rays import FAR_M, occluded_before, trace
 from scatterlab.stable.shading import BACKGROUND, Light, one_bounce, shade
 
@@ -60,7 +59,7 @@ def supersample(scene, camera: PinholeCamera, light: Light, materials: MaterialT
     grid = sample_pattern(spp)
     if offsets is not None:
         grid, jitter = np.asarray(offsets, np.float64).reshape(-1, 2), False
-    tick = time.perf_counter()
+    tick = phase_clock()
     ys, xs = np.mgrid[0:height, 0:width]
     base = np.stack([xs.ravel(), ys.ravel()], 1).astype(np.float64)
     offsets = np.repeat(grid[None], len(base), 0)
@@ -75,7 +74,7 @@ def supersample(scene, camera: PinholeCamera, light: Light, materials: MaterialT
     colours[hit] = shade(scene, points[hit], normals[hit], index, eye, light, table)
     if indirect:  # one pair of numbers per sample, drawn for all of them: a fixed generator gives fixed noise
         colours[hit] += one_bounce(scene, points[hit], normals[hit], index, eye, light, table, rng.random((len(xy), 2))[hit])
-    shaded = time.perf_counter()
+    shaded = phase_clock()
     image, _ = reconstruct(xy, colours, width, height)
     add_time(timings, "shading", tick, shaded)
     add_time(timings, "reconstruction", shaded)
@@ -121,7 +120,7 @@ class TemporalAntialiasing:
         self.index += 1
         current = supersample(self.scene, camera, self.light, self.table, offsets=self.offsets(), indirect=self.indirect,
                               rng=self.rng, timings=timings)
-        tick = time.perf_counter()
+        tick = phase_clock()
         history_at = pixel_points(self.scene, camera, self.motion, self.previous)
         if self.motion is not None:
             self.previous = self.motion.matrices.copy()

@@ -33,11 +33,20 @@ FILTER_SIGMA_PX = 0.5
 FIXED_POINT = float(1 << 32)  # the reconstruction's sums: 32.32 fixed point
 
 
+def phase_clock() -> float:
+    """``time.perf_counter()`` once the thread's Dr.Jit kernels have finished (``dr.sync_thread()``), so
+    a phase's time holds its kernels even where they run asynchronously (CUDA)."""
+    import drjit as dr
+
+    dr.sync_thread()
+    return time.perf_counter()
+
+
 def add_time(timings: dict | None, phase: str, since: float, until: float | None = None) -> None:
-    """Add the milliseconds from ``since`` to ``until`` (default now; ``time.perf_counter`` seconds) to
+    """Add the milliseconds from ``since`` to ``until`` (default now; :func:`phase_clock` seconds) to
     ``timings[phase]``; nothing when ``timings`` is None."""
     if timings is not None:
-        timings[phase] = timings.get(phase, 0.0) + ((time.perf_counter() if until is None else until) - since) * 1e3
+        timings[phase] = timings.get(phase, 0.0) + ((phase_clock() if until is None else until) - since) * 1e3
 
 
 class RigidMotion:
@@ -263,21 +272,21 @@ class StableRayTracer:
         self.light = light or self.light
         timings = {}
 
-        tick = time.perf_counter()  # 1. reprojection
+        tick = phase_clock()  # 1. reprojection
         world_points = self.points
         xy = camera.project(world_points)
         rep = reproject(xy, self.occluded, width, height)
-        timings["reprojection"] = time.perf_counter() - tick
+        add_time(timings, "reprojection", tick)
 
-        tick = time.perf_counter()  # 2. analysis
+        tick = phase_clock()  # 2. analysis
         analysis = analyse(rep.masks, self.d_target, self.d_tolerance, self.rng)
         removed_slot = np.zeros(width * height * SUBPIXELS, dtype=bool)  # lookup tables, not sorting (np.isin)
         removed_slot[analysis.removed_pixel * SUBPIXELS + analysis.removed_subpixel] = True
         removed = removed_slot[rep.pixel * SUBPIXELS + rep.subpixel]
         cached, pixel_of = rep.kept[~removed], rep.pixel[~removed]
-        timings["analysis"] = time.perf_counter() - tick
+        add_time(timings, "analysis", tick)
 
-        tick = time.perf_counter()  # 3. verification
+        tick = phase_clock()  # 3. verification
         shapes, background = self.shapes[cached], self.background[cached]
         ids = self.motion.ids(shapes)
         points = world_points[cached]
@@ -291,7 +300,7 @@ class StableRayTracer:
         reuse = occluded & ~covered[pixel_of]  # all of the pixel's samples are occluded
         reuse_points, reuse_normals = hits["occluder_points"][reuse], hits["occluder_normals"][reuse]
         reuse_shapes, reuse_background = hits["occluder_shapes"][reuse], np.zeros(int(reuse.sum()), dtype=bool)
-        timings["verification"] = time.perf_counter() - tick
+        add_time(timings, "verification", tick)
 
         # the samples of this frame: visible cached ones, new ones, reused occluders
         visible = ~occluded
@@ -302,7 +311,7 @@ class StableRayTracer:
         frame_shapes = np.concatenate([shapes[visible], new_shapes, reuse_shapes])
         frame_xy = np.concatenate([cached_xy[visible], analysis.added, cached_xy[reuse]])
 
-        tick = time.perf_counter()  # 4. shading
+        tick = phase_clock()  # 4. shading
         colours = np.broadcast_to(BACKGROUND, frame_points.shape).copy()
         surface = ~frame_background
         index = self.table.index(frame_shapes[surface])
@@ -314,14 +323,14 @@ class StableRayTracer:
             frame_indirect[surface] = self._indirect(frame_points[surface], frame_normals[surface], index, eye,
                                                      frame_indirect[surface])
             colours[surface] += frame_indirect[surface]
-        timings["shading"] = time.perf_counter() - tick
+        add_time(timings, "shading", tick)
 
-        tick = time.perf_counter()  # 5. reconstruction
+        tick = phase_clock()  # 5. reconstruction
         image, _ = reconstruct(frame_xy, colours, width, height)
         last, self._last = self._last, (camera, self.motion.matrices.copy())
         self._motion = None if last is None else (camera, frame_points, self.motion.ids(frame_shapes), frame_xy,
                                                   self._last[1], last)
-        timings["reconstruction"] = time.perf_counter() - tick
+        add_time(timings, "reconstruction", tick)
 
         # next frame's cache: every cached point (occluded ones stay, marked), the new ones, reused occluders
         # (the cached ones keep their object-space coordinates; only the new ones are transformed)
@@ -339,5 +348,5 @@ class StableRayTracer:
             self.indirect = np.concatenate([kept_indirect, frame_indirect[int(visible.sum()):]])
         self.occluded = np.concatenate([occluded, np.zeros(len(new_points) + len(reuse_points), dtype=bool)])
         stats = FrameStats(len(frame_xy), len(analysis.added), int(removed.sum()), int(occluded.sum()),
-                           {k: v * 1e3 for k, v in timings.items()})
+                           timings)
         return image, stats

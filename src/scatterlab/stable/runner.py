@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -11,7 +10,7 @@ import numpy as np
 from scatterlab.errors import ScatterLabError
 from scatterlab.stable.metrics import blur, cpbd, temporal_error
 from scatterlab.stable.baselines import MartinReprojection, TemporalAntialiasing, pixel_points, supersample
-from scatterlab.stable.pipeline import StableRayTracer, add_time
+from scatterlab.stable.pipeline import StableRayTracer, add_time, phase_clock
 from scatterlab.stable.scenes import Sequence
 from scatterlab.stable.temporal import TemporalIntegrator
 from scatterlab.stable.names import TECHNIQUES
@@ -55,7 +54,7 @@ def run(sequence: Sequence, technique: str, *, spp: int = 1, target_density: flo
     previous = srt.motion.matrices.copy()  # object placement of the last frame, for temporal integration
     martin = MartinReprojection(sequence.scene, sequence.light, table, movable=sequence.movable, indirect=indirect,
                                 seed=seed)
-    frames, phases, start = [], {}, time.perf_counter()
+    frames, phases, start = [], {}, phase_clock()
     for index, camera in enumerate(sequence.cameras):
         srt.motion.set(sequence.transforms_at(index))  # every technique sees the objects where they are now
         light = sequence.light_at(index)
@@ -72,7 +71,7 @@ def run(sequence: Sequence, technique: str, *, spp: int = 1, target_density: flo
             image = supersample(sequence.scene, camera, light, table, spp=spp, jitter=jitter, rng=rng, indirect=indirect,
                                 timings=phases)
         if integrate is not None:
-            tick = time.perf_counter()
+            tick = phase_clock()
             if technique == "srt":  # its samples' own motion vectors
                 image = integrate.blend(image, srt.previous_xy)
             else:
@@ -84,7 +83,7 @@ def run(sequence: Sequence, technique: str, *, spp: int = 1, target_density: flo
             progress(index + 1)
         if stop is not None and stop():
             break
-    seconds = time.perf_counter() - start
+    seconds = phase_clock() - start
     count = len(frames)
     return Run(technique, frames, seconds / count * 1e3, {k: v / count for k, v in phases.items()})
 
