@@ -208,35 +208,40 @@ class StableRayTracer:
     def _verify(self, camera: PinholeCamera, cached_points: np.ndarray, added_xy: np.ndarray) -> dict:
         """One ray launch for the whole verification phase: eye-to-point rays for the cached
         samples (a hit before the point means occluded, and is the occluder reused when a
-        pixel has nothing visible left), camera rays through the new samples' positions."""
+        pixel has nothing visible left), camera rays through the new samples' positions.
+        The rays are built in the kernel from their targets, and only the hits come back."""
         from scatterlab.render.backend import mitsuba
 
         mi = mitsuba()
         import drjit as dr
 
         eye = np.asarray(camera.eye, np.float64)
-        delta = cached_points - eye
-        distance = np.linalg.norm(delta, axis=1)
-        new_directions = camera.directions(added_xy) if len(added_xy) else np.zeros((0, 3))
-        directions = np.concatenate([delta / np.maximum(distance, 1e-30)[:, None], new_directions])
-        maxt = np.concatenate([distance * (1 - 1e-3), np.full(len(added_xy), np.inf)])
-        n_cached = len(cached_points)
-        if not len(directions):
-            empty = np.zeros((0, 3))
-            return {"occluded": np.zeros(0, bool), "occluder_points": empty, "occluder_normals": empty,
-                    "occluder_shapes": np.zeros(0, np.int64), "new_points": empty, "new_normals": empty,
-                    "new_background": np.zeros(0, bool), "new_shapes": np.zeros(0, np.int64)}
-        origin = mi.Point3f(*(dr.opaque(mi.Float, float(c)) for c in eye))  # one origin for all rays, opaque so
-        ray = mi.Ray3f(origin, mi.Vector3f(*directions.astype(np.float32).T))  # a new eye does not recompile
-        ray.maxt = mi.Float(np.minimum(maxt, 3.4e38).astype(np.float32))
-        si = self.scene.ray_intersect(ray)
-        valid = si.is_valid()
-        dr.eval(valid, si.p, si.sh_frame.n, si.shape)  # one launch for every output
-        hit = np.asarray(valid, dtype=bool)
-        p, n = np.asarray(si.p, np.float64).T, np.asarray(si.sh_frame.n, np.float64).T
-        shapes = np.where(hit, np.asarray(dr.reinterpret_array(mi.UInt32, si.shape), np.int64), 0)
-        new_hit = hit[n_cached:]
+        n_cached, n_new = len(cached_points), len(added_xy)
+        new_directions = camera.directions(added_xy) if n_new else np.zeros((0, 3))
         far = eye + new_directions * FAR_M
+        count = n_cached + n_new
+        p, n = np.zeros((count, 3)), np.zeros((count, 3))
+        shapes, hit = np.zeros(count, np.int64), np.zeros(count, bool)
+        if count:
+            targets = np.concatenate([cached_points, far]).astype(np.float32)
+            origin = mi.Point3f(*(dr.opaque(mi.Float, float(c)) for c in eye))  # opaque: a new eye does not recompile
+            delta = mi.Point3f(*targets.T) - origin
+            distance = dr.norm(delta)
+            ray = mi.Ray3f(origin, delta / distance)
+            cached = dr.arange(mi.UInt32, count) < dr.opaque(mi.UInt32, n_cached)  # (a literal count would recompile)
+            ray.maxt = dr.select(cached, distance * (1 - 1e-3), dr.largest(mi.Float))
+            si = self.scene.ray_intersect(ray)
+            valid, address = si.is_valid(), dr.reinterpret_array(mi.UInt32, si.shape)
+            dr.eval(valid, si.p, si.sh_frame.n, address)  # trace once, for every output
+            index = dr.compress(valid)  # then copy back the hits only
+            found = [dr.gather(type(v), v, index) for v in (si.p, si.sh_frame.n)]
+            address = dr.gather(mi.UInt32, address, index)
+            dr.eval(*found, address)
+            at = np.asarray(index, np.int64)
+            hit[at] = True
+            p[at], n[at] = (np.asarray(v, np.float64).T for v in found)
+            shapes[at] = np.asarray(address, np.int64)
+        new_hit = hit[n_cached:]
         return {"occluded": hit[:n_cached], "occluder_points": p[:n_cached], "occluder_normals": n[:n_cached],
                 "occluder_shapes": shapes[:n_cached], "new_points": np.where(new_hit[:, None], p[n_cached:], far),
                 "new_normals": n[n_cached:], "new_background": ~new_hit, "new_shapes": shapes[n_cached:]}
