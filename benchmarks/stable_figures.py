@@ -41,13 +41,12 @@ def main() -> None:
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     parser.add_argument("--frames", type=int, default=24)
     args = parser.parse_args()
-    setups, scene = PAPER_FIGURES[args.figure]
+    setups, scene, _ = PAPER_FIGURES[args.figure]
     for size in args.sizes:
         width, height = (int(v) for v in size.split("x"))
         runs = []
         for seed in args.seeds:
-            seeded = {"seed": seed} if scene == "hairball" else {}
-            sequence = getattr(scenes, scene)(frames=args.frames, width=width, height=height, **seeded)
+            sequence = scenes.sequence(scene, frames=args.frames, width=width, height=height, seed=seed)
             result = paper_figure(sequence, args.figure, seed=seed)
             rows = {r["technique"]: r for r in result.rows}
             runs.append(rows)

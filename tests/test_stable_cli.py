@@ -10,6 +10,15 @@ pytestmark = pytest.mark.slow
 SMALL = ["--frames", "4", "--width", "48", "--height", "36", "--reference-spp", "4"]
 
 
+def _record(monkeypatch, function: str, keyword: str) -> list:
+    """Wrap ``stable.runner.<function>`` so that each call's ``keyword`` argument is appended to the list returned."""
+    from scatterlab.stable import runner
+
+    seen, real = [], getattr(runner, function)
+    monkeypatch.setattr(runner, function, lambda *a, **k: seen.append(k[keyword]) or real(*a, **k))
+    return seen
+
+
 def test_run_writes_frames_video_and_metrics(cli, tmp_path):
     out = tmp_path / "srt"
     code, stdout, err = cli("stable", "run", "--technique", "srt", "--temporal-integration", "0.1", *SMALL,
@@ -25,11 +34,7 @@ def test_run_writes_frames_video_and_metrics(cli, tmp_path):
 
 def test_temporal_integration_without_a_value_takes_the_papers_alpha(monkeypatch, cli, tmp_path):
     """α = 0.25 for SRT (paper IV §6), 0.1 for supersampling; an explicit value wins."""
-    from scatterlab.stable import runner
-
-    seen = []
-    real_run = runner.run
-    monkeypatch.setattr(runner, "run", lambda *a, **k: seen.append(k["temporal_alpha"]) or real_run(*a, **k))
+    seen = _record(monkeypatch, "run", "temporal_alpha")
     for technique, value in (("srt", []), ("supersampling", []), ("srt", ["0.5"])):
         code, _, err = cli("stable", "run", "--technique", technique, "--temporal-integration", *value, *SMALL,
                            "--out", str(tmp_path / f"{technique}{len(value)}"))
@@ -59,11 +64,7 @@ def test_figure5_writes_the_papers_set_ups_tables_and_json(cli, tmp_path):
 
 def test_figure9_adds_indirect_light_on_the_atrium(monkeypatch, cli, tmp_path):
     """Figure 9's set-ups carry indirect light (SRT's per-sample EMA 0.1) and so does its reference."""
-    from scatterlab.stable import runner
-
-    seen = []
-    real_reference = runner.reference
-    monkeypatch.setattr(runner, "reference", lambda *a, **k: seen.append(k["indirect"]) or real_reference(*a, **k))
+    seen = _record(monkeypatch, "reference", "indirect")
     out = tmp_path / "fig9"
     code, stdout, err = cli("stable", "figure9", *SMALL, "--setups", "ss2", "srt1", "--out", str(out), "--json")
     assert code == 0, err

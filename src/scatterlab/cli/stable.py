@@ -33,10 +33,8 @@ def register(groups: argparse._SubParsersAction) -> None:
     compare = commands.add_parser("compare", help="every technique and the reference, side by side")
     _common(compare)
     compare.set_defaults(run=run_compare)
-    helps = {"figure5": "paper IV Figure 5 and Table 1: its five set-ups, video, stills, tables",
-             "figure9": "paper IV Figure 9: the five set-ups with one-bounce indirect light (Sponza-like atrium)"}
-    for name, (setups, scene) in PAPER_FIGURES.items():
-        figure = commands.add_parser(name, help=helps[name])
+    for name, (setups, scene, summary) in PAPER_FIGURES.items():
+        figure = commands.add_parser(name, help=summary)
         _common(figure, scene=scene)
         figure.add_argument("--setups", nargs="+", choices=tuple(setups), metavar="SETUP",
                             help=f"a subset of {', '.join(setups)} (default all)")
@@ -74,8 +72,7 @@ def _prepare(args: argparse.Namespace):
     if not out.parent.is_dir():
         raise ScatterLabError(f"folder {out.parent} does not exist")
     out.mkdir(exist_ok=True)
-    seeded = {"seed": args.seed} if args.scene == "hairball" else {}
-    return out, getattr(scenes, args.scene)(frames=args.frames, width=args.width, height=args.height, **seeded)
+    return out, scenes.sequence(args.scene, frames=args.frames, width=args.width, height=args.height, seed=args.seed)
 
 
 def run_one(args: argparse.Namespace) -> int:

@@ -31,5 +31,8 @@ FIGURE9 = {
                                                    "indirect_alpha": 0.1}),
     "ss32": ("Supersampling, 32 spp", {"technique": "supersampling", "spp": 32, "jitter": False, "indirect_alpha": 0.1}),
 }
-#: The paper's figures by CLI command: (set-ups, the scene they are shown on).
-PAPER_FIGURES = {"figure5": (FIGURE5, "hairball"), "figure9": (FIGURE9, "atrium")}
+#: The paper's figures by CLI command: (set-ups, the scene they are shown on, the command's summary).
+PAPER_FIGURES = {
+    "figure5": (FIGURE5, "hairball", "paper IV Figure 5 and Table 1: its five set-ups, video, stills, tables"),
+    "figure9": (FIGURE9, "atrium", "paper IV Figure 9: the five set-ups with one-bounce indirect light (Sponza-like atrium)"),
+}

@@ -254,7 +254,8 @@ class StableRayTracer:
         shading cache, the longest of a pixel's samples picked); pixels without samples keep their centre."""
         if self._motion is None:
             return None
-        camera, points, ids, xy, matrices, (previous_camera, previous_matrices) = self._motion
+        camera, points, shapes, xy, matrices, (previous_camera, previous_matrices) = self._motion
+        ids = self.motion.ids(shapes)
         local = self.motion.to_object(points, ids, matrices=matrices)
         motion = xy - previous_camera.project(self.motion.to_world(local, ids, matrices=previous_matrices))
         length = np.where(np.isfinite(motion).all(axis=1), np.hypot(*motion.T), -1.0)
@@ -333,8 +334,7 @@ class StableRayTracer:
         tick = phase_clock()  # 5. reconstruction
         image, _ = reconstruct(frame_xy, colours, width, height)
         last, self._last = self._last, (camera, self.motion.matrices.copy())
-        self._motion = None if last is None else (camera, frame_points, self.motion.ids(frame_shapes), frame_xy,
-                                                  self._last[1], last)
+        self._motion = None if last is None else (camera, frame_points, frame_shapes, frame_xy, self._last[1], last)
         add_time(timings, "reconstruction", tick)
 
         # next frame's cache: every cached point (occluded ones stay, marked), the new ones, reused occluders

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import os
 import tempfile
 from dataclasses import dataclass, field
@@ -181,3 +182,16 @@ def atrium(*, frames: int = 10, width: int = 96, height: int = 72, columns: int 
               for k in range(frames)]
     cameras = [PinholeCamera((0.0, -4.5 + 0.04 * k, 1.4), (0.0, 0.0, 0.8), 55.0, width, height) for k in range(frames)]
     return Sequence(scene, lights[0], cameras, lights=lights, materials=materials)
+
+
+def sequence(name: str, *, frames: int, width: int, height: int, seed: int = 0) -> Sequence:
+    """The scene builder ``name`` (:data:`~scatterlab.stable.names.SCENES`) at this size; ``seed`` goes to
+    the builders that draw random geometry (the hairball) and is ignored by the others."""
+    from scatterlab.errors import ScatterLabError
+    from scatterlab.stable.names import SCENES
+
+    if name not in SCENES:
+        raise ScatterLabError(f"unknown scene {name!r}; choose from {', '.join(SCENES)}")
+    builder = globals()[name]
+    seeded = {"seed": seed} if "seed" in inspect.signature(builder).parameters else {}
+    return builder(frames=frames, width=width, height=height, **seeded)
