@@ -34,7 +34,7 @@ def test_collision_keeps_one_sample_deterministically():
     xy = np.array([at(0, 0, 1, 1), at(0, 0, 1, 1) , at(0, 0, 2, 2)])
     xy[1] += 0.01  # same sub-pixel, slightly moved
     result = reproject(xy, [False, False, False], 2, 2)
-    assert sorted(result.kept.tolist()) == [0, 2]
+    assert result.kept.tolist() == [0, 2]
     assert result.masks[0, 0] == (1 << (1 * M + 1)) | (1 << (2 * M + 2))
     again = reproject(xy, [False] * 3, 2, 2)
     assert np.array_equal(again.kept, result.kept)  # deterministic: the lowest source index wins
@@ -63,6 +63,16 @@ def test_a_full_pixel_holds_at_most_m_squared_samples():
     result = reproject(xy, np.zeros(500, bool), 1, 1)
     assert len(result.kept) == SUBPIXELS and result.masks[0, 0] == OCCUPANCY_BITS
     assert len(set(result.subpixel.tolist())) == SUBPIXELS
+
+
+def test_winners_come_in_slot_order_whatever_the_source_order():
+    rng = np.random.default_rng(1)
+    xy = rng.uniform(0, [6, 4], size=(300, 2))
+    result = reproject(xy, rng.random(300) < 0.3, 6, 4)
+    slot = result.pixel * SUBPIXELS + result.subpixel
+    assert np.all(np.diff(slot) > 0)  # one winner per slot, pixel by pixel
+    inside, pixel, sub = slots(xy[result.kept], 6, 4)
+    assert inside.all() and np.array_equal(pixel, result.pixel) and np.array_equal(sub, result.subpixel)
 
 
 def test_popcount_and_unoccluded():

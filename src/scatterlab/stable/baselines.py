@@ -71,9 +71,10 @@ def supersample(scene, camera: PinholeCamera, light: Light, materials: MaterialT
     hit, _, points, normals, shapes = trace(scene, np.broadcast_to(eye, (len(xy), 3)), camera.directions(xy), shapes=True)
     colours = np.broadcast_to(BACKGROUND, (len(xy), 3)).copy()
     index = table.index(shapes[hit])
-    colours[hit] = shade(scene, points[hit], normals[hit], index, eye, light, table)
+    points, normals = np.compress(hit, points, axis=0), np.compress(hit, normals, axis=0)  # (faster than points[hit])
+    colours[hit] = shade(scene, points, normals, index, eye, light, table)
     if indirect:  # one pair of numbers per sample, drawn for all of them: a fixed generator gives fixed noise
-        colours[hit] += one_bounce(scene, points[hit], normals[hit], index, eye, light, table, rng.random((len(xy), 2))[hit])
+        colours[hit] += one_bounce(scene, points, normals, index, eye, light, table, rng.random((len(xy), 2))[hit])
     shaded = phase_clock()
     image, _ = reconstruct(xy, colours, width, height)
     add_time(timings, "shading", tick, shaded)

@@ -32,7 +32,7 @@ class Reprojected:
     """Where each kept sample landed and the per-pixel bitmasks of one frame."""
 
     masks: np.ndarray  # (height, width) uint32
-    kept: np.ndarray  # indices into the source samples that survived
+    kept: np.ndarray  # indices into the source samples that survived, in slot order
     pixel: np.ndarray  # (len(kept),) flat pixel index
     subpixel: np.ndarray  # (len(kept),) 0 … M²−1, row-major inside the pixel
 
@@ -50,13 +50,15 @@ def slots(screen_xy: np.ndarray, width: int, height: int) -> tuple[np.ndarray, n
 
 def reproject(screen_xy: np.ndarray, occluded: np.ndarray, width: int, height: int) -> Reprojected:
     """Store reprojected samples into the sub-pixel grid, one per sub-pixel (Algorithm 1), as one
-    Dr.Jit kernel: a minimum scatter of the packed key (occluded, source index) per sub-pixel slot
-    picks each slot's winner, an OR scatter of the winners' bits builds the masks.
+    Dr.Jit kernel: the slot of each sample, a minimum scatter of the packed key (occluded, source
+    index) per sub-pixel slot picks each slot's winner, an OR scatter of the winners' bits builds
+    the masks.
 
     ``screen_xy``: (N, 2) positions of the cached samples in the current frame, already
     transformed by their object's current transform and the current camera; off-screen
     or non-finite positions are clipped. ``occluded``: (N,) the samples' occlusion state.
-    ``kept`` lists the winners in source order.
+    ``kept`` lists the winners in slot order (pixel by pixel, row-major; sub-pixels in order):
+    a cache kept in that order is traced and reconstructed as coherently as a regular grid.
     """
     from scatterlab.render.backend import mitsuba
 
@@ -64,28 +66,36 @@ def reproject(screen_xy: np.ndarray, occluded: np.ndarray, width: int, height: i
     import drjit as dr
 
     occluded = np.asarray(occluded, dtype=bool)
-    if len(occluded) != len(screen_xy):
+    xy = np.asarray(screen_xy, np.float32).reshape(-1, 2)
+    if len(occluded) != len(xy):
         raise ScatterLabError("one occlusion flag per sample is needed")
     if len(occluded) >= 1 << 31:
         raise ScatterLabError("at most 2³¹ − 1 cached samples fit the packed keys")
-    inside, pixel, sub = slots(screen_xy, width, height)
-    if not inside.any():  # (Dr.Jit has no empty kernels)
-        empty = np.zeros(0, np.int64)
+    empty = np.zeros(0, np.int64)
+    if not len(xy):  # (Dr.Jit has no empty kernels)
         return Reprojected(np.zeros((height, width), np.uint32), empty, empty, empty)
-    source = dr.arange(mi.UInt32, len(occluded))
-    slot = mi.UInt32((pixel * SUBPIXELS + sub).astype(np.uint32))
-    active = mi.Bool(inside)
-    key = source | dr.select(mi.Bool(occluded), mi.UInt32(1 << 31), mi.UInt32(0))
+    x, y = mi.Float(xy[:, 0]), mi.Float(xy[:, 1])
+    # the slot (pixel · M² + sub-pixel) of each sample, as slots() computes it
+    active = dr.isfinite(x) & dr.isfinite(y) & (x >= 0) & (x < width) & (y >= 0) & (y < height)
+    px, py = mi.UInt32(dr.select(active, x, 0)), mi.UInt32(dr.select(active, y, 0))
+    sx = dr.minimum(mi.UInt32((dr.select(active, x, 0) - mi.Float(px)) * M), M - 1)
+    sy = dr.minimum(mi.UInt32((dr.select(active, y, 0) - mi.Float(py)) * M), M - 1)
+    slot = (py * width + px) * SUBPIXELS + sy * M + sx
+    key = dr.arange(mi.UInt32, len(occluded)) | dr.select(mi.Bool(occluded), mi.UInt32(1 << 31), mi.UInt32(0))
     best = dr.full(mi.UInt32, 0xFFFFFFFF, width * height * SUBPIXELS)
     dr.scatter_reduce(dr.ReduceOp.Min, best, key, slot, active=active)
-    won = active & (dr.gather(mi.UInt32, best, slot, active) == key)
-    bits = (mi.UInt32(1) << (slot % SUBPIXELS)) | dr.select(key >= (1 << 31), mi.UInt32(1) << (slot % SUBPIXELS + SUBPIXELS),
-                                                            mi.UInt32(0))
+    dr.eval(best)
+    kept_slot = dr.compress(best != 0xFFFFFFFF)  # the occupied slots, in slot order
+    winner = dr.gather(mi.UInt32, best, kept_slot)
+    sub = kept_slot % SUBPIXELS
+    bits = (mi.UInt32(1) << sub) | dr.select(winner >= (1 << 31), mi.UInt32(1) << (sub + SUBPIXELS), mi.UInt32(0))
     masks = dr.zeros(mi.UInt32, width * height)
-    dr.scatter_reduce(dr.ReduceOp.Or, masks, bits, slot // SUBPIXELS, active=won)
-    dr.eval(masks, won)
-    kept = np.nonzero(np.asarray(won, dtype=bool))[0]
-    return Reprojected(np.asarray(masks, np.uint32).reshape(height, width), kept, pixel[kept], sub[kept])
+    dr.scatter_reduce(dr.ReduceOp.Or, masks, bits, kept_slot // SUBPIXELS)
+    kept = winner & 0x7FFFFFFF
+    dr.eval(masks, kept)
+    kept_slot = np.asarray(kept_slot, np.int64)
+    return Reprojected(np.asarray(masks, np.uint32).reshape(height, width), np.asarray(kept, np.int64),
+                       kept_slot // SUBPIXELS, kept_slot % SUBPIXELS)
 
 
 def popcount(values: np.ndarray) -> np.ndarray:

@@ -45,12 +45,18 @@ class PinholeCamera:
         return d / np.linalg.norm(d, axis=1, keepdims=True)
 
     def project(self, points: np.ndarray) -> np.ndarray:
-        """Screen positions (N, 2) of world points; points behind the camera give NaN."""
-        forward, right, up = self.basis()
-        rel = np.asarray(points, dtype=np.float64) - np.asarray(self.eye)[None, :]
-        depth = rel @ forward
+        """Screen positions (N, 2) of world points, in the points' precision (float32 stays float32);
+        points behind the camera give NaN. Column by column with Python-float coefficients: several
+        times faster than products of (N, 3) rows, and no float64 copy of float32 points."""
+        points = np.asarray(points)
+        points = points if points.dtype in (np.float32, np.float64) else points.astype(np.float64)
+        forward, right, up = (tuple(map(float, v)) for v in self.basis())
+        x, y, z = (points[:, i] - float(e) for i, e in enumerate(self.eye))
+        depth = x * forward[0] + y * forward[1] + z * forward[2]
         with np.errstate(divide="ignore", invalid="ignore"):
-            u, v = rel @ right / depth, rel @ up / depth
-        xy = np.stack([u / self._scale + self.width / 2, self.height / 2 - v / self._scale], axis=1)
+            s = 1.0 / (depth * self._scale)
+            xy = np.empty((len(points), 2), points.dtype)
+            xy[:, 0] = (x * right[0] + y * right[1] + z * right[2]) * s + self.width / 2
+            xy[:, 1] = self.height / 2 - (x * up[0] + y * up[1] + z * up[2]) * s
         xy[depth <= 1e-9] = np.nan
         return xy

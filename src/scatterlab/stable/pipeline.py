@@ -126,7 +126,7 @@ def reconstruct(screen_xy: np.ndarray, colours: np.ndarray, width: int, height: 
     if not len(xy):  # (Dr.Jit has no empty kernels)
         return np.broadcast_to(BACKGROUND, (height, width, 3)).copy(), np.zeros((height, width))
     x, y = mi.Float(xy[:, 0]), mi.Float(xy[:, 1])
-    rgb = [mi.Float(np.maximum(np.asarray(colours, np.float32)[:, c], 0)) for c in range(3)]
+    rgb = [mi.Float(c) for c in np.maximum(np.asarray(colours, np.float32), 0).T]
     finite = dr.isfinite(x) & dr.isfinite(y)
     px, py = mi.Int32(dr.floor(dr.select(finite, x, -2.0))), mi.Int32(dr.floor(dr.select(finite, y, -2.0)))
     weight = dr.zeros(mi.UInt64, width * height)
@@ -176,8 +176,8 @@ class StableRayTracer:
         self.rng = np.random.default_rng(seed)
         self.motion = RigidMotion(scene, movable)
         self.indirect = np.zeros((0, 3))
-        self.local_points = np.zeros((0, 3))
-        self.local_normals = np.zeros((0, 3))
+        self.local_points = np.zeros((0, 3), np.float32)  # float32 as Mitsuba's hits: half the memory traffic
+        self.local_normals = np.zeros((0, 3), np.float32)
         self.shapes = np.zeros(0, dtype=np.int64)
         self.background = np.zeros(0, dtype=bool)
         self.occluded = np.zeros(0, dtype=bool)
@@ -220,7 +220,7 @@ class StableRayTracer:
         new_directions = camera.directions(added_xy) if n_new else np.zeros((0, 3))
         far = eye + new_directions * FAR_M
         count = n_cached + n_new
-        p, n = np.zeros((count, 3)), np.zeros((count, 3))
+        p, n = np.zeros((count, 3), np.float32), np.zeros((count, 3), np.float32)
         shapes, hit = np.zeros(count, np.int64), np.zeros(count, bool)
         if count:
             targets = np.concatenate([cached_points, far]).astype(np.float32)
@@ -239,7 +239,7 @@ class StableRayTracer:
             dr.eval(*found, address)
             at = np.asarray(index, np.int64)
             hit[at] = True
-            p[at], n[at] = (np.asarray(v, np.float64).T for v in found)
+            p[at], n[at] = (np.asarray(v, np.float32).T for v in found)
             shapes[at] = np.asarray(address, np.int64)
         new_hit = hit[n_cached:]
         return {"occluded": hit[:n_cached], "occluder_points": p[:n_cached], "occluder_normals": n[:n_cached],
@@ -279,8 +279,7 @@ class StableRayTracer:
         timings = {}
 
         tick = phase_clock()  # 1. reprojection
-        world_points = self.points
-        xy = camera.project(world_points)
+        xy = camera.project(self.points)
         rep = reproject(xy, self.occluded, width, height)
         add_time(timings, "reprojection", tick)
 
@@ -295,8 +294,10 @@ class StableRayTracer:
         tick = phase_clock()  # 3. verification
         shapes, background = self.shapes[cached], self.background[cached]
         ids = self.motion.ids(shapes)
-        points = world_points[cached]
-        cached_xy = xy[cached]
+        # (np.take and np.compress gather rows several times faster than fancy indexing)
+        local_points, local_normals = np.take(self.local_points, cached, axis=0), np.take(self.local_normals, cached, axis=0)
+        points = self.motion.to_world(local_points, ids)  # (no copy for the static world)
+        cached_xy = np.take(xy, cached, axis=0)
         hits = self._verify(camera, points, analysis.added)
         occluded = hits["occluded"]
         new_points, new_normals, new_background, new_shapes = (hits[k] for k in ("new_points", "new_normals",
@@ -304,25 +305,26 @@ class StableRayTracer:
         covered = np.zeros(width * height, dtype=bool)
         covered[pixel_of[~occluded]] = covered[analysis.added_pixel] = True
         reuse = occluded & ~covered[pixel_of]  # all of the pixel's samples are occluded
-        reuse_points, reuse_normals = hits["occluder_points"][reuse], hits["occluder_normals"][reuse]
+        reuse_points, reuse_normals = (np.compress(reuse, hits[k], axis=0) for k in ("occluder_points", "occluder_normals"))
         reuse_shapes, reuse_background = hits["occluder_shapes"][reuse], np.zeros(int(reuse.sum()), dtype=bool)
         add_time(timings, "verification", tick)
 
         # the samples of this frame: visible cached ones, new ones, reused occluders
         visible = ~occluded
-        normals = self.motion.to_world(self.local_normals[cached[visible]], ids[visible], vectors=True)
-        frame_points = np.concatenate([points[visible], new_points, reuse_points])
-        frame_normals = np.concatenate([normals, new_normals, reuse_normals])
+        normals = self.motion.to_world(np.compress(visible, local_normals, axis=0), ids[visible], vectors=True)
+        frame_points = np.concatenate([np.compress(visible, points, axis=0), new_points, reuse_points], dtype=np.float64)
+        frame_normals = np.concatenate([normals, new_normals, reuse_normals], dtype=np.float64)
         frame_background = np.concatenate([background[visible], new_background, reuse_background])
         frame_shapes = np.concatenate([shapes[visible], new_shapes, reuse_shapes])
-        frame_xy = np.concatenate([cached_xy[visible], analysis.added, cached_xy[reuse]])
+        frame_xy = np.concatenate([np.compress(visible, cached_xy, axis=0), analysis.added,
+                                   np.compress(reuse, cached_xy, axis=0)])
 
         tick = phase_clock()  # 4. shading
         colours = np.broadcast_to(BACKGROUND, frame_points.shape).copy()
         surface = ~frame_background
         index = self.table.index(frame_shapes[surface])
-        colours[surface] = shade(self.scene, frame_points[surface], frame_normals[surface], index, eye, self.light,
-                                 self.table)
+        colours[surface] = shade(self.scene, np.compress(surface, frame_points, axis=0),
+                                 np.compress(surface, frame_normals, axis=0), index, eye, self.light, self.table)
         if self.indirect_alpha is not None:
             frame_indirect = np.concatenate([self.indirect[cached][visible],
                                              np.full((len(new_points) + len(reuse_points), 3), np.nan)])
@@ -341,10 +343,10 @@ class StableRayTracer:
         # (the cached ones keep their object-space coordinates; only the new ones are transformed)
         fresh_shapes = np.concatenate([new_shapes, reuse_shapes])
         fresh_ids = self.motion.ids(fresh_shapes)
-        self.local_points = np.concatenate([self.local_points[cached], self.motion.to_object(
-            np.concatenate([new_points, reuse_points]), fresh_ids)])
-        self.local_normals = np.concatenate([self.local_normals[cached], self.motion.to_object(
-            np.concatenate([new_normals, reuse_normals]), fresh_ids, vectors=True)])
+        self.local_points = np.concatenate([local_points, self.motion.to_object(
+            np.concatenate([new_points, reuse_points]), fresh_ids)], dtype=np.float32)
+        self.local_normals = np.concatenate([local_normals, self.motion.to_object(
+            np.concatenate([new_normals, reuse_normals]), fresh_ids, vectors=True)], dtype=np.float32)
         self.shapes = np.concatenate([shapes, fresh_shapes])
         self.background = np.concatenate([background, new_background, reuse_background])
         if self.indirect_alpha is not None:  # each sample's running average of its indirect light
