@@ -4,6 +4,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.scatterlab-installed
 LLVM_PATH_FILE := $(VENV)/libllvm-path
+# three.js for the paint page, from the npm registry (pinned by web/package-lock.json)
+VENDOR := src/scatterlab/paint/static/vendor/three.module.js
 # First interpreter on PATH that is Python >= 3.11.
 PYTHON ?= $(shell for p in python3 python3.13 python3.12 python3.11; do \
 	command -v $$p >/dev/null 2>&1 && $$p -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null \
@@ -27,7 +29,10 @@ dist: setup
 	rm -rf dist
 	$(PY) -m build --outdir dist .
 
-setup: $(STAMP) $(LLVM_PATH_FILE)
+setup: $(STAMP) $(LLVM_PATH_FILE) $(VENDOR)
+
+$(VENDOR): web/package-lock.json tools/vendor-web.sh
+	tools/vendor-web.sh
 
 $(PY):
 	@if [ -z "$(PYTHON)" ]; then echo "error: ScatterLab needs Python >= 3.11 (python3.11, 3.12 or 3.13 on PATH)" >&2; exit 1; fi
@@ -42,4 +47,4 @@ $(LLVM_PATH_FILE): $(STAMP) tools/ensure-llvm.sh
 	tools/ensure-llvm.sh $(PY) > $@.tmp && mv $@.tmp $@ || { rm -f $@.tmp; exit 1; }
 
 clean:
-	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache
+	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache web/node_modules src/scatterlab/paint/static/vendor

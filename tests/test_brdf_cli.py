@@ -91,3 +91,34 @@ def test_a_truncated_file_is_named(cli, presets, tmp_path):
     (tmp_path / "cut.binary").write_bytes((presets / "red-plastic.binary").read_bytes()[:5000])
     code, _, err = cli("brdf", "info", str(tmp_path / "cut.binary"))
     assert code == 2 and "cut.binary is truncated" in err
+
+
+def test_render_a_painting_in_a_white_furnace(cli, presets, tmp_path):
+    # a convex painted sphere in a constant environment of radiance 1 and no point light: each point
+    # shows its material's directional albedo (one bounce to the sky) — 0.8 on the Lambertian half
+    import trimesh
+
+    from scatterlab.paint.painting import Painting, _from_trimesh
+    from scatterlab.render.io import read_exr
+
+    mesh = _from_trimesh(trimesh.creation.icosphere(subdivisions=4, radius=0.5))
+    painting = Painting(mesh, ["white-lambert", "red-plastic"],
+                        sources=["synthetic:white-lambert", str(presets / "red-plastic.binary")])
+    painting.labels[mesh.vertices[:, 0] > 0] = 1
+    path = painting.save(tmp_path / "sphere.json")
+    code, out, err = cli("brdf", "render", "--painting", str(path), "--out", str(tmp_path / "sphere.png"),
+                         "--environment-radiance", "1", "--light-intensity", "0", "--camera-elevation", "0",
+                         "--width", "64", "--height", "48", "--spp", "64", "--quiet", "--json")
+    assert code == 0, err
+    assert json.loads(out)["spp"] == 64
+    image = read_exr(tmp_path / "sphere.exr")
+    white, red = image[20:28, 22:27].mean(axis=(0, 1)), image[20:28, 37:42].mean(axis=(0, 1))
+    np.testing.assert_allclose(white, 0.8, atol=0.02)  # the tabulated table's albedo: 0.797 at normal incidence
+    assert red[0] > 3 * red[2]
+    code, _, err = cli("brdf", "render", str(presets / "red-plastic.binary"), "--painting", str(path),
+                       "--out", str(tmp_path / "both.png"))
+    assert code == 2 and "not both" in err
+    uploaded = Painting(mesh, ["mine"], sources=["upload:mine"])
+    code, _, err = cli("brdf", "render", "--painting", str(uploaded.save(tmp_path / "up.json")),
+                       "--out", str(tmp_path / "up.png"), "--quiet")
+    assert code == 2 and "--materials" in err

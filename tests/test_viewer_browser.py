@@ -4,14 +4,12 @@ import contextlib
 import os
 import shutil
 import signal
-import socket
-import subprocess
-import sys
 import time
 import urllib.request
 
 import numpy as np
 import pytest
+from web_helpers import cli_server
 
 #: Upper bound of a wait in the page, ms (a guard against hangs, generous for a slow shared 2-core CI machine).
 WAIT_MS = 180_000
@@ -20,30 +18,9 @@ pytestmark = [pytest.mark.slow, pytest.mark.browser]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def _serve(*options: str):
-    port = _free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "scatterlab", "view", "--port", str(port), "--width", "96",
-                             "--height", "72", *options], stderr=subprocess.PIPE, text=True, env={**os.environ})
-    url = f"http://127.0.0.1:{port}/"
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        try:
-            urllib.request.urlopen(url + "api/state", timeout=2)
-            break
-        except OSError:
-            if proc.poll() is not None:
-                raise RuntimeError(proc.stderr.read())
-            time.sleep(0.5)
-    yield proc, url
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=30)
+    with cli_server("view", "--width", "96", "--height", "72", *options, timeout_s=120) as (proc, url):
+        yield proc, url
 
 
 @pytest.fixture

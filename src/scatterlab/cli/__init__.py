@@ -26,7 +26,7 @@ class OneLineErrorParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from scatterlab.cli import brdf, capture, compare, fit, materials, optics, render, sss, stable, sweep, view
+    from scatterlab.cli import brdf, capture, compare, fit, materials, optics, paint, render, sss, stable, sweep, view
 
     parser = OneLineErrorParser(prog="scatterlab", description="ScatterLab: predict, render and validate the appearance "
                                 "of translucent and transparent materials. Run 'scatterlab GROUP --help' for the commands.")
@@ -39,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.register(groups)
     fit.register(groups)
     view.register(groups)
+    paint.register(groups)
     stable.register(groups)
     brdf.register(groups)
     capture.register(groups)

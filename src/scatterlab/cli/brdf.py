@@ -37,10 +37,17 @@ def register(groups: argparse._SubParsersAction) -> None:
     plot.set_defaults(run=run_plot)
 
     render = commands.add_parser(
-        "render", help="render a sphere of a MERL material (progressive; Ctrl-C keeps what is rendered)",
-        description="Render a sphere with the merl BSDF under an environment (constant or an EXR map) and a point "
-                    "light. Writes FILE.png (sRGB) and FILE.exr (linear).")
-    render.add_argument("file", metavar="FILE.binary")
+        "render", help="render a sphere of a MERL material, or a saved painting (progressive; Ctrl-C keeps what "
+                       "is rendered)",
+        description="Render a sphere with the merl BSDF — or, with --painting, a model painted on `scatterlab "
+                    "paint`'s page, each face in its material — under an environment (constant or an EXR map) and "
+                    "a point light. Writes FILE.png (sRGB) and FILE.exr (linear).")
+    render.add_argument("file", metavar="FILE.binary", nargs="?", help="the material of the sphere")
+    render.add_argument("--painting", metavar="FILE.json", help="a saved painting instead of a sphere (the camera "
+                                                               "and light orbit the model; default environment: "
+                                                               "the page's studio)")
+    render.add_argument("--materials", nargs="+", metavar="DIR|FILE.binary|PRESET",
+                        help="with --painting: tables for materials whose recorded source is not a file here")
     render.add_argument("--out", required=True, metavar="FILE.png|FILE.exr")
     render.add_argument("--environment", metavar="FILE.exr", help="environment map (default: a constant one)")
     render.add_argument("--environment-radiance", type=number(0, 1e6), default=None, metavar="L",
@@ -157,12 +164,16 @@ def run_plot(args: argparse.Namespace) -> int:
 
 def run_render(args: argparse.Namespace) -> int:
     from scatterlab.brdf.merl import read_merl
-    from scatterlab.cli._rendering import render_and_write
+    from scatterlab.errors import ScatterLabError
     from scatterlab.render.io import check_outputs
     from scatterlab.render.scenes.brdf_sphere import BRDFSphereScene, load_scene
 
-    read_merl(args.file)  # a clear error for a bad file before Mitsuba starts
+    if (args.file is None) == (args.painting is None):
+        raise ScatterLabError("give a MERL FILE.binary for a sphere, or --painting FILE.json, not both")
     check_outputs(args.out, overwrite=args.overwrite)
+    if args.painting:
+        return _render_painting(args)
+    read_merl(args.file)  # a clear error for a bad file before Mitsuba starts
     radiance = args.environment_radiance if args.environment_radiance is not None else (
         1.0 if args.environment else 0.3)
     description = BRDFSphereScene(
@@ -171,16 +182,46 @@ def run_render(args: argparse.Namespace) -> int:
         point_light_intensity=args.light_intensity, light_elevation_deg=args.light_elevation,
         light_azimuth_deg=args.light_azimuth, camera_elevation_deg=args.camera_elevation,
         camera_azimuth_deg=args.camera_azimuth)
-    scene = load_scene(description, args.width, args.height, variant=args.variant)
+    return _render_and_report(load_scene(description, args.width, args.height, variant=args.variant), args,
+                              {"file": str(args.file)})
+
+
+def _render_and_report(scene, args: argparse.Namespace, summary: dict) -> int:
+    """Render, write, print the ``--json`` summary; the exit code (130 when interrupted)."""
+    from scatterlab.cli._rendering import render_and_write
+
     rendered = render_and_write(scene, args, default_spp=256)
     if rendered is None:
         return 130
     result, files = rendered
     if args.json:
-        print_json({"file": str(args.file), "spp": result.spp, "seconds": result.seconds,
-               "samples_per_second": result.samples_per_second, "interrupted": result.interrupted,
-               "files": [str(f) for f in files]})
+        print_json({**summary, "spp": result.spp, "seconds": result.seconds,
+                    "samples_per_second": result.samples_per_second, "interrupted": result.interrupted,
+                    "files": [str(f) for f in files]})
     return 130 if result.interrupted else 0
+
+
+def _render_painting(args: argparse.Namespace) -> int:
+    from scatterlab.paint import painting as paintings
+    from scatterlab.paint.environment import default_environment
+    from scatterlab.paint.ground_truth import MaterialFiles, View, scene_dict
+    from scatterlab.paint.palette import painting_palette
+    from scatterlab.render.plugins import load_error, register
+
+    painting = paintings.load(args.painting)
+    palette, sources = painting_palette(painting.materials, painting.sources, args.materials, progress=not args.quiet)
+    view = View.orbit(painting.mesh, elevation_deg=args.camera_elevation, azimuth_deg=args.camera_azimuth,
+                      light_elevation_deg=args.light_elevation, light_azimuth_deg=args.light_azimuth,
+                      light_intensity=args.light_intensity, width=args.width, height=args.height)
+    environment = args.environment or (args.environment_radiance if args.environment_radiance is not None
+                                       else default_environment())
+    mi = register(args.variant)
+    files = MaterialFiles()
+    try:
+        scene = mi.load_dict(scene_dict(painting, palette, view, environment, files, sources=sources))
+    except RuntimeError as exc:
+        raise load_error(exc) from None
+    return _render_and_report(scene, args, {"painting": str(args.painting)})
 
 
 def run_synth(args: argparse.Namespace) -> int:

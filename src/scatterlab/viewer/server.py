@@ -22,8 +22,6 @@ import io
 import itertools
 import json
 import os
-import secrets
-import sys
 import tempfile
 from pathlib import Path
 
@@ -40,12 +38,12 @@ from scatterlab.viewer import worker
 from scatterlab.viewer.frames import jpeg
 from scatterlab.viewer.state import ViewState
 from scatterlab.viewer.translucent import TranslucentViewState
+from scatterlab.webapp import guard, read_body, run, token_for
 
 MAX_UPLOAD_BYTES = 32 * 1024 * 1024
 MAX_RECIPE_BYTES = 256 * 1024
 IMAGE_MAGIC = {b"\x89PNG": ".png", b"\xff\xd8\xff": ".jpg", b"II*\x00": ".tif", b"MM\x00*": ".tif", b"v/1\x01": ".exr"}
 STATIC = Path(__file__).parent / "static"
-LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
 class Viewer:
@@ -141,7 +139,8 @@ class Viewer:
 
     # ---- HTTP side -------------------------------------------------------------------
     def app(self) -> web.Application:
-        app = web.Application(client_max_size=MAX_UPLOAD_BYTES + 1024 * 1024, middlewares=[self._guard])
+        app = web.Application(client_max_size=MAX_UPLOAD_BYTES + 1024 * 1024,
+                              middlewares=[guard(self.token, public=("/", "/app.js"))])
         app.add_routes([
             web.get("/", self.page), web.get("/app.js", self.script), web.get("/ws", self.websocket),
             web.get("/api/state", self.get_state), web.post("/api/photo", self.post_photo),
@@ -163,19 +162,6 @@ class Viewer:
         app.on_startup.append(on_startup)
         app.on_cleanup.append(on_cleanup)
         return app
-
-    @web.middleware
-    async def _guard(self, request: web.Request, handler):
-        if self.token and request.path not in ("/", "/app.js") and request.query.get("token") != self.token:
-            return web.json_response({"error": "missing or wrong token (see the server's start-up message)"}, status=401)
-        try:
-            return await handler(request)
-        except ScatterLabError as exc:
-            return web.json_response({"error": str(exc)}, status=400)
-        except web.HTTPException:
-            raise
-        except Exception as exc:  # noqa: BLE001 - a bad request must never crash the server
-            return web.json_response({"error": f"{type(exc).__name__}: {exc}"}, status=500)
 
     async def page(self, request: web.Request) -> web.Response:
         return web.FileResponse(STATIC / "index.html")
@@ -213,9 +199,7 @@ class Viewer:
     async def post_photo(self, request: web.Request) -> web.Response:
         from scatterlab.compare.images import load_image, match_size
 
-        body = await request.read()
-        if len(body) > MAX_UPLOAD_BYTES:
-            raise ScatterLabError(f"the photograph is larger than {MAX_UPLOAD_BYTES // 2**20} MB")
+        body = await read_body(request, MAX_UPLOAD_BYTES, "the photograph")
         suffix = next((ext for magic, ext in IMAGE_MAGIC.items() if body.startswith(magic)), None)
         if suffix is None:
             raise ScatterLabError("upload a PNG, JPEG, TIFF or EXR image")
@@ -282,9 +266,7 @@ class Viewer:
 
         if self.mode != "liquid":
             raise ScatterLabError("recipes fill the glass of liquid")
-        body = await request.read()
-        if len(body) > MAX_RECIPE_BYTES:
-            raise ScatterLabError(f"a recipe is at most {MAX_RECIPE_BYTES // 1024} kB")
+        body = await read_body(request, MAX_RECIPE_BYTES, "a recipe")
         try:
             data = json.loads(body)
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
@@ -317,11 +299,9 @@ class Viewer:
 def serve(scene: LiquidGlassScene | TranslucentScene, *, host: str = "127.0.0.1", port: int = 8000, width: int = 400, height: int = 300,
           variant: str | None = None, integrator: str | None = None) -> None:
     """Run the viewer until Ctrl-C; beyond loopback a random token protects it."""
-    token = None if host in LOOPBACK else secrets.token_urlsafe(16)
+    token = token_for(host)
     viewer = Viewer(scene, width=width, height=height, token=token, variant=variant, integrator=integrator)
-    url = f"http://{'[' + host + ']' if ':' in host else host}:{port}/" + (f"?token={token}" if token else "")
-    print(f"ScatterLab viewer at {url}  (Ctrl-C to stop)", file=sys.stderr, flush=True)
     try:
-        web.run_app(viewer.app(), host=host, port=port, print=None, handle_signals=True)
+        run(viewer.app(), host=host, port=port, title="ScatterLab viewer", token=token)
     finally:
         viewer.stop()

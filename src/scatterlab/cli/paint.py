@@ -1,0 +1,51 @@
+"""``scatterlab paint``: inspect and paint a model with measured BRDFs in the browser (paper V)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from scatterlab.cli._arguments import integer
+
+
+def register(groups: argparse._SubParsersAction) -> None:
+    from scatterlab.brdf.synthetic import PRESETS
+
+    parser = groups.add_parser(
+        "paint", help="paint a model with measured BRDFs in the browser (WebGL2; WebXR when a headset is there)",
+        description="Start a local web page that renders a mesh with MERL BRDFs (evaluated per fragment from the "
+                    "measured tables), a movable point light, SH ambient light and a reflection map, and paints "
+                    "materials onto the mesh's vertices with a brush. Paintings are saved as JSON + PLY.")
+    parser.add_argument("--mesh", metavar="FILE.ply|.obj|.glb", help="the model (default: a procedural bunny)")
+    parser.add_argument("--materials", nargs="+", metavar="DIR|FILE.binary|PRESET",
+                        help="MERL .binary files, folders of them, or synthetic presets "
+                             f"({', '.join(PRESETS)}; the default is all of them)")
+    parser.add_argument("--env", metavar="FILE.exr", help="a latitude–longitude environment (EXR or HDR), besides "
+                                                           "the built-in studio")
+    parser.add_argument("--painting", metavar="FILE.json", help="start from a saved painting (its mesh and labels)")
+    parser.add_argument("--save-dir", default="paintings", metavar="DIR",
+                        help="where the page saves paintings (default ./paintings)")
+    parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1; others need "
+                                                            "the printed token)")
+    parser.add_argument("--port", type=integer(1, 65535), default=8010)
+    parser.set_defaults(run=run_paint)
+
+
+def run_paint(args: argparse.Namespace) -> int:
+    from scatterlab.errors import ScatterLabError
+    from scatterlab.paint import painting as paintings
+    from scatterlab.paint.environment import default_environment, load_environment
+    from scatterlab.paint.palette import palette
+    from scatterlab.paint.server import PaintApp, serve
+
+    if args.painting and args.mesh:
+        raise ScatterLabError("--painting brings its own mesh; give --painting or --mesh, not both")
+    materials, sources = palette(args.materials)
+    loaded = paintings.load(args.painting) if args.painting else None
+    mesh = loaded.mesh if loaded else (paintings.load_mesh(args.mesh) if args.mesh else paintings.default_mesh())
+    environments = [default_environment()] + ([load_environment(args.env)] if args.env else [])
+    app = PaintApp(materials, sources, mesh, environments, Path(args.save_dir))
+    if loaded:
+        app.adopt(loaded)
+    serve(app, host=args.host, port=args.port)
+    return 0
