@@ -182,7 +182,7 @@ function readControls() {
   const radians = (id) => THREE.MathUtils.degToRad(Number($(id).value));
   object.rotation.set(0, 0, radians('turn'));
   object.scale.setScalar(Number($('scale').value));
-  object.position.set(0, 0, Number($('lift').value));
+  object.position.set(Number($('move-x').value), Number($('move-y').value), Number($('lift').value));
   uniforms.lightPosition.value.copy(lightAt(radians('light-azimuth')));
   state.lightB = lightAt(radians('light-b-azimuth'));
   state.compare = $('compare').value;
@@ -199,7 +199,7 @@ function readControls() {
   controls.mouseButtons = { LEFT: painting ? null : THREE.MOUSE.ROTATE, MIDDLE: THREE.MOUSE.DOLLY, RIGHT: THREE.MOUSE.ROTATE };
   state.dirty = true;
 }
-for (const id of ['turn', 'scale', 'lift', 'light-azimuth', 'light-elevation', 'light-intensity', 'exposure', 'tone',
+for (const id of ['turn', 'scale', 'move-x', 'move-y', 'lift', 'light-azimuth', 'light-elevation', 'light-intensity', 'exposure', 'tone',
                   'reflection-c', 'brush', 'light-b-azimuth', 'compare', 'compare-a', 'compare-b']) {
   $(id).addEventListener('input', readControls);
 }
