@@ -204,7 +204,7 @@ def _render_and_report(scene, args: argparse.Namespace, summary: dict) -> int:
 def _render_painting(args: argparse.Namespace) -> int:
     from scatterlab.paint import painting as paintings
     from scatterlab.paint.environment import default_environment
-    from scatterlab.paint.ground_truth import MaterialFiles, View, scene_dict
+    from scatterlab.paint.ground_truth import SceneFiles, View, scene_dict
     from scatterlab.paint.palette import painting_palette
     from scatterlab.render.plugins import load_error, register
 
@@ -216,7 +216,7 @@ def _render_painting(args: argparse.Namespace) -> int:
     environment = args.environment or (args.environment_radiance if args.environment_radiance is not None
                                        else default_environment())
     mi = register(args.variant)
-    files = MaterialFiles()
+    files = SceneFiles()
     try:
         scene = mi.load_dict(scene_dict(painting, palette, view, environment, files, sources=sources))
     except RuntimeError as exc:

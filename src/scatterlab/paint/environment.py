@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -38,8 +39,10 @@ class Environment:
     def from_image(cls, name: str, image: np.ndarray) -> "Environment":
         return cls(name, np.asarray(image, np.float64), project(image))
 
+    @cached_property
     def page_image(self) -> np.ndarray:
-        """(PAGE_HEIGHT, 2·PAGE_HEIGHT, 4) float32 RGBA for the page: box-filtered down (never up)."""
+        """(PAGE_HEIGHT, 2·PAGE_HEIGHT, 4) float32 RGBA for the page: box-filtered down (never up); computed
+        once, as the state and the map's route both need it."""
         from skimage.transform import resize
 
         h = min(PAGE_HEIGHT, self.image.shape[0])

@@ -74,10 +74,12 @@ class View:
     @classmethod
     def orbit(cls, mesh: TriangleMesh, *, elevation_deg: float, azimuth_deg: float, light_elevation_deg: float,
               light_azimuth_deg: float, light_intensity: float, width: int, height: int) -> "View":
-        """The page's opening view of ``mesh``: camera and light orbiting its bounding sphere's centre
-        (azimuth 0 looks along +y), the camera at 3.4 radii, the light at 2.5."""
+        """Camera and light orbiting ``mesh`` (azimuth 0 looks along +y): the camera at 3.4 bounding radii,
+        the light at 2.5 as the page's light sliders place it (three.js' bounding sphere: the box's centre,
+        the farthest vertex's distance)."""
         lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
-        centre, radius = (lo + hi) / 2, float(np.linalg.norm(hi - lo)) / 2
+        centre = (lo + hi) / 2
+        radius = float(np.max(np.linalg.norm(np.asarray(mesh.vertices, float) - centre, axis=1)))
 
         def around(distance, elevation, azimuth):
             el, az = math.radians(elevation), math.radians(azimuth)
@@ -95,29 +97,39 @@ def face_labels(painting: Painting) -> np.ndarray:
 
 
 @dataclass
-class MaterialFiles:
-    """MERL files for the ``merl`` plugin: a palette entry's own file when it has one, else its table
-    written to a temporary folder (kept while this object lives)."""
+class SceneFiles:
+    """The files a painting's Mitsuba scene loads: MERL tables for the ``merl`` plugin (a palette entry's
+    own file when it has one, else its table written out) and the environment as an EXR, in a temporary
+    folder that lives as long as this object — keep it until the scene is loaded."""
 
     _folder: Any = field(default_factory=lambda: tempfile.TemporaryDirectory(prefix="scatterlab-paint-"))
     _files: dict[str, str] = field(default_factory=dict)
 
-    def path(self, material: PaintMaterial, source: str = "") -> str:
+    def material(self, material: PaintMaterial, source: str = "") -> str:
         from scatterlab.brdf.merl import write_merl
 
         if source and Path(source).is_file():
             return source
         if material.name not in self._files:
-            self._files[material.name] = str(write_merl(material.table, Path(self._folder.name) / f"{len(self._files)}.binary"))
+            path = Path(self._folder.name) / f"{len(self._files)}.binary"
+            self._files[material.name] = str(write_merl(material.table, path))
         return self._files[material.name]
+
+    def environment(self, environment: Environment) -> str:
+        """The map as an EXR in the working RGB (the renderer's), written once per environment name."""
+        from scatterlab.color.display import srgb_to_working
+        from scatterlab.render.io import write_exr
+
+        path = Path(self._folder.name) / f"environment-{environment.name}.exr"
+        if not path.exists():
+            write_exr(path, srgb_to_working(environment.image, encoded=False))
+        return str(path)
 
 
 def scene_dict(painting: Painting, palette: list[PaintMaterial], view: View, environment: Environment | str | float,
-               files: MaterialFiles, *, sources: list[str] | None = None, max_depth: int = 4) -> dict:
+               files: SceneFiles, *, sources: list[str] | None = None, max_depth: int = 4) -> dict:
     """The Mitsuba scene: one mesh per painted material (two-sided ``merl`` BSDFs), the point light,
     and the environment (an :class:`Environment`, an EXR file in working RGB, or a constant radiance)."""
-    from scatterlab.color.display import srgb_to_working
-    from scatterlab.render.io import write_exr
     from scatterlab.render.plugins import register
     from scatterlab.render.scenes.building import environment_map
     from scatterlab.render.shapes import mitsuba_mesh
@@ -147,17 +159,14 @@ def scene_dict(painting: Painting, palette: list[PaintMaterial], view: View, env
         if not len(faces):
             continue
         source = sources[label] if label < len(sources) else ""
-        bsdf = mi.load_dict({"type": "twosided", "bsdf": {"type": "merl", "filename": files.path(by_name[name], source)}})
+        bsdf = mi.load_dict({"type": "twosided", "bsdf": {"type": "merl", "filename": files.material(by_name[name], source)}})
         used, inverse = np.unique(faces, return_inverse=True)
         part = TriangleMesh(vertices[used], inverse.reshape(-1, 3).astype(np.uint32), normals[used])
         scene[f"material_{label}"] = mitsuba_mesh(part, f"material_{label}", bsdf=bsdf)
     if view.light_intensity > 0:
         scene["light"] = {"type": "point", "position": list(view.light_position), "intensity": view.light_intensity}
     if isinstance(environment, Environment):
-        path = Path(files._folder.name) / f"environment-{environment.name}.exr"
-        if not path.exists():
-            write_exr(path, srgb_to_working(environment.image, encoded=False))
-        scene["environment"] = environment_map(mi, str(path), 1.0)
+        scene["environment"] = environment_map(mi, files.environment(environment), 1.0)
     elif isinstance(environment, str):
         scene["environment"] = environment_map(mi, environment, 1.0)
     elif environment > 0:

@@ -83,7 +83,7 @@ class PaintApp:
                 "mesh": {"vertex_count": len(mesh.vertices), "face_count": len(mesh.faces),
                          "bounds": [lo.tolist(), hi.tolist()]},
                 "environments": [{"name": e.name, "sh": shader_coefficients(e.coefficients),
-                                  "shape": list(e.page_image().shape)} for e in self.environments],
+                                  "shape": list(e.page_image.shape)} for e in self.environments],
                 "saved": self.saved()}
 
     def saved(self) -> list[str]:
@@ -98,6 +98,11 @@ class PaintApp:
         if not 0 <= index < len(self.materials):
             raise ScatterLabError(f"no material {index}; the palette has {len(self.materials)}")
         return self.materials[index]
+
+    def environment(self, index: int) -> Environment:
+        if not 0 <= index < len(self.environments):
+            raise ScatterLabError(f"no environment {index}; there are {len(self.environments)}")
+        return self.environments[index]
 
     # ---- what the page changes ---------------------------------------------------------
     def add_material(self, body: bytes, name: str) -> dict:
@@ -153,20 +158,19 @@ class PaintApp:
 
     def truth(self, view, environment: int, passes: int):
         """The path-traced image (working RGB) of ``view`` after ``passes`` more passes, and its spp."""
-        from scatterlab.paint.ground_truth import MaterialFiles, scene_dict
+        from scatterlab.paint.ground_truth import SceneFiles, scene_dict
         from scatterlab.render.plugins import load_error, register
         from scatterlab.render.progressive import ProgressiveRenderer
 
-        if not 0 <= environment < len(self.environments):
-            raise ScatterLabError(f"no environment {environment}; there are {len(self.environments)}")
+        chosen = self.environment(environment)
         if not 1 <= passes <= MAX_TRUTH_PASSES:
             raise ScatterLabError(f"passes must be 1 to {MAX_TRUTH_PASSES}, got {passes!r}")
         key = (view, environment, self.painting.labels.tobytes(), len(self.painting.mesh.vertices))
         if self._truth is None or self._truth[0] != key:
             mi = register()
-            files = self._truth[2] if self._truth else MaterialFiles()
+            files = self._truth[2] if self._truth else SceneFiles()
             try:
-                scene = mi.load_dict(scene_dict(self.painting, self.materials, view, self.environments[environment],
+                scene = mi.load_dict(scene_dict(self.painting, self.materials, view, chosen,
                                                 files, sources=self.painting.sources))
             except RuntimeError as exc:
                 raise load_error(exc) from None
@@ -233,10 +237,7 @@ class PaintApp:
         return web.Response(body=display_png(image / scale, 1.0, 0), content_type="image/png")
 
     async def get_environment(self, request: web.Request) -> web.Response:
-        index = self._index(request)
-        if not 0 <= index < len(self.environments):
-            raise ScatterLabError(f"no environment {index}; there are {len(self.environments)}")
-        return web.Response(body=self.environments[index].page_image().astype("<f4").tobytes(),
+        return web.Response(body=self.environment(self._index(request)).page_image.astype("<f4").tobytes(),
                             content_type="application/octet-stream")
 
     async def post_material(self, request: web.Request) -> web.Response:
