@@ -239,3 +239,9 @@ def test_the_paint_command_refuses_bad_input_before_serving(cli, tmp_path):
     assert code == 2 and "does not exist" in err
     code, _, err = cli("paint", "--materials", "white-lambert", "--env", str(tmp_path / "notes.txt"))
     assert code == 2 and ".exr" in err
+
+
+async def test_oversized_bodies_are_refused_with_their_limit_in_the_message(aiohttp_client, palette, tmp_path):
+    app, client = await _client(aiohttp_client, palette, tmp_path)
+    response = await client.post("/api/truth", data=b"x" * (64 * 1024 + 1))
+    assert response.status == 400 and (await response.json())["error"] == "a view is larger than 64 kB"

@@ -38,12 +38,14 @@ def guard(token: str | None, public: tuple[str, ...] = ("/",), public_prefix: st
 
 
 async def read_body(request: web.Request, limit: int, what: str) -> bytes:
-    """The request's body, refused with a clear message beyond ``limit`` bytes."""
+    """The request's body, refused with a clear message beyond ``limit`` bytes (told before reading
+    it when the request says its length)."""
+    size = f"{limit / 2**20:g} MB" if limit >= 2**20 else f"{limit / 1024:g} kB"
     if request.content_length is not None and request.content_length > limit:
-        raise ScatterLabError(f"{what} is larger than {limit / 2**20:.0f} MB")
+        raise ScatterLabError(f"{what} is larger than {size}")
     body = await request.read()
     if len(body) > limit:
-        raise ScatterLabError(f"{what} is larger than {limit / 2**20:.0f} MB")
+        raise ScatterLabError(f"{what} is larger than {size}")
     return body
 
 
