@@ -84,13 +84,18 @@ class Painting:
     def __post_init__(self) -> None:
         if not 1 <= len(self.materials) <= MAX_MATERIALS:
             raise ScatterLabError(f"a palette has 1 to {MAX_MATERIALS} materials, got {len(self.materials)}")
-        count = len(self.mesh.vertices)
-        self.labels = np.zeros(count, np.uint16) if self.labels is None else np.asarray(self.labels, np.uint16)
-        if self.labels.shape != (count,):
-            raise ScatterLabError(f"one label per vertex is needed: {count} vertices, {self.labels.size} labels")
-        if self.labels.size and int(self.labels.max()) >= len(self.materials):
-            raise ScatterLabError(f"label {int(self.labels.max())} is not in the palette of {len(self.materials)}")
+        self.set_labels(np.zeros(len(self.mesh.vertices), np.uint16) if self.labels is None else self.labels)
         self.sources = list(self.sources) or [""] * len(self.materials)
+
+    def set_labels(self, labels: np.ndarray) -> None:
+        """Replace every label (one per vertex, each in the palette), outside the undo history."""
+        labels = np.asarray(labels)
+        count = len(self.mesh.vertices)
+        if labels.shape != (count,):
+            raise ScatterLabError(f"one label per vertex is needed: {count} vertices, {labels.size} labels")
+        if labels.size and int(labels.max()) >= len(self.materials):
+            raise ScatterLabError(f"label {int(labels.max())} is not in the palette of {len(self.materials)}")
+        self.labels = labels.astype(np.uint16)
 
     def paint(self, centre: np.ndarray, radius: float, label: int) -> int:
         """One dab of the brush: the vertices in the sphere take ``label``; returns how many changed."""

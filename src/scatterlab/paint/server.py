@@ -132,10 +132,7 @@ class PaintApp:
         count = len(self.painting.mesh.vertices)
         if len(body) != 2 * count:
             raise ScatterLabError(f"labels are {count} uint16 values ({2 * count} bytes), got {len(body)} bytes")
-        labels = np.frombuffer(body, "<u2")
-        if labels.size and int(labels.max()) >= len(self.materials):
-            raise ScatterLabError(f"label {int(labels.max())} is not in the palette of {len(self.materials)}")
-        self.painting.labels = labels.astype(np.uint16)
+        self.painting.set_labels(np.frombuffer(body, "<u2"))
 
     def save(self, name: str, overwrite: bool) -> Path:
         self.save_dir.mkdir(parents=True, exist_ok=True)
