@@ -83,6 +83,7 @@ async function loadMesh() {
   state.mesh = new THREE.Mesh(geometry, surfaceMaterial);
   object.add(state.mesh);
   state.undo = []; state.redo = [];
+  state.labelsVersion = (state.labelsVersion || 0) + 1;
   const sphere = geometry.boundingSphere;
   controls.target.copy(sphere.center);
   camera.position.copy(sphere.center).add(new THREE.Vector3(0, -3.4 * sphere.radius, 0.6 * sphere.radius));
@@ -237,8 +238,15 @@ function paintSphere(centre, radius, label) {
       changed++;
     }
   }
-  if (changed) { state.mesh.geometry.attributes.label.needsUpdate = true; state.dirty = true; }
+  if (changed) labelsChanged();
   return changed;
+}
+
+// every change of the labels: upload them, redraw, and count it (the ground truth restarts on a new count)
+function labelsChanged() {
+  state.mesh.geometry.attributes.label.needsUpdate = true;
+  state.dirty = true;
+  state.labelsVersion = (state.labelsVersion || 0) + 1;
 }
 
 function endStroke() {
@@ -257,8 +265,7 @@ function step(from, to, key) {
   if (!stroke) return false;
   stroke.indices.forEach((i, k) => { state.labels[i] = stroke[key][k]; });
   to.push(stroke);
-  state.mesh.geometry.attributes.label.needsUpdate = true;
-  state.dirty = true;
+  labelsChanged();
   return true;
 }
 const undo = () => step(state.undo, state.redo, 'before');
@@ -443,7 +450,7 @@ const TRUTH_SPP = 1024;  // enough: the loop then waits for the view (or the lab
 async function truthLoop() {
   let last = null, samples = 0;
   while ($('truth').checked) {
-    const now = JSON.stringify([currentView(), state.undo.length, state.redo.length,
+    const now = JSON.stringify([currentView(), state.labelsVersion,
                                 $('environment').value, uniforms.exposure.value, uniforms.tone.value]);
     if (now === last && samples >= TRUTH_SPP) { await new Promise((r) => setTimeout(r, 300)); continue; }
     last = now;
