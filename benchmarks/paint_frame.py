@@ -1,14 +1,15 @@
 """Paper V's frame budget (11 ms on a Vive) for the paint page: ms per frame of the WebGL2 renderer
 driven headless, with K measured materials painted over a ~100 k-triangle mesh at 1280×720.
 
-Starts ``scatterlab paint`` on a UV sphere of about 100 k triangles, paints the vertices with K
-materials in stripes, opens the page in Chromium (Playwright), renders ``--frames`` frames back to
+Starts ``scatterlab paint`` on a UV sphere of about 100 k triangles, paints the vertices (or, with
+``--labels texture``, a 1024² label texture on a latitude–longitude globe) with K materials in stripes, opens the page in Chromium (Playwright), renders ``--frames`` frames back to
 back (a one-pixel read-back after each waits for it) and prints JSON lines and a summary: median and
 90th percentile of the wall time, and the median of the WebGL timer query where one is offered.
 Here Chromium draws with SwiftShader (software WebGL on the CPU), so the figure is the CPU's, not a
 GPU's; on a machine with a GPU, pass ``--gpu`` to let Chromium use it.
 
-    python benchmarks/paint_frame.py [--materials 1 4 8] [--frames 30] [--width 1280 --height 720] [--gpu]
+    python benchmarks/paint_frame.py [--materials 1 4 8] [--frames 30] [--width 1280 --height 720]
+                                     [--labels vertices|texture] [--gpu]
 """
 
 from __future__ import annotations
@@ -36,10 +37,11 @@ def _port() -> int:
         return s.getsockname()[1]
 
 
-def _serve(folder: Path, mesh: Path, materials: list[str]):
+def _serve(folder: Path, mesh: Path, materials: list[str], labels: str):
     port = _port()
     proc = subprocess.Popen([sys.executable, "-m", "scatterlab", "paint", "--port", str(port), "--mesh", str(mesh),
-                             "--materials", *materials, "--save-dir", str(folder)], stderr=subprocess.DEVNULL)
+                             "--materials", *materials, "--save-dir", str(folder), "--labels", labels,
+                             "--texture-size", "1024"], stderr=subprocess.DEVNULL)
     url = f"http://127.0.0.1:{port}/"
     for _ in range(600):
         try:
@@ -59,6 +61,8 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=30)
     parser.add_argument("--width", type=int, default=1280)
     parser.add_argument("--height", type=int, default=720)
+    parser.add_argument("--labels", choices=("vertices", "texture"), default="vertices",
+                        help="paint per vertex (a UV sphere), or in a 1024² label texture (a globe with UVs)")
     parser.add_argument("--gpu", action="store_true", help="let Chromium use the GPU instead of SwiftShader")
     args = parser.parse_args()
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -66,7 +70,14 @@ def main() -> None:
              "--disable-sync"] + (["--enable-gpu", "--ignore-gpu-blocklist", "--use-angle=vulkan"] if args.gpu else
                                   ["--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
     with tempfile.TemporaryDirectory() as folder:
-        mesh = trimesh.creation.uv_sphere(radius=0.5, count=[158, 158])  # about 4 · 158² = 100 k triangles
+        if args.labels == "texture":
+            from scatterlab.geometry.solids import globe
+
+            solid = globe(316)  # 2 · 316 · 158 ≈ 100 k triangles
+            mesh = trimesh.Trimesh(solid.vertices, solid.faces, vertex_normals=solid.normals, process=False)
+            mesh.visual = trimesh.visual.TextureVisuals(uv=solid.uv)
+        else:
+            mesh = trimesh.creation.uv_sphere(radius=0.5, count=[158, 158])  # about 4 · 158² = 100 k triangles
         mesh_file = Path(folder) / "sphere.ply"
         mesh_file.write_bytes(mesh.export(file_type="ply"))
         rows = []
@@ -76,7 +87,7 @@ def main() -> None:
                 subprocess.run([sys.executable, "-m", "scatterlab", "brdf", "synth", "--family", str(count - len(PRESETS)),
                                 "--out", str(Path(folder) / "family"), "--overwrite"], check=True, stderr=subprocess.DEVNULL)
                 names = list(PRESETS) + [str(Path(folder) / "family")]
-            proc, url = _serve(Path(folder), mesh_file, names)
+            proc, url = _serve(Path(folder), mesh_file, names, args.labels)
             try:
                 with sync_playwright() as p:
                     browser = p.chromium.launch(executable_path=chromium, args=flags)
@@ -84,9 +95,9 @@ def main() -> None:
                     page.goto(url)
                     page.evaluate("window.scatterlab.ready")
                     faces = page.evaluate("window.scatterlab.state.info.mesh.face_count")
-                    page.evaluate("""(k) => { const s = window.scatterlab.state, p = s.positions;
+                    page.evaluate("""(k) => { const s = window.scatterlab.state, p = s.sites;
                         for (let i = 0; i < s.labels.length; i++) s.labels[i] = Math.floor((p[3 * i + 2] + 0.5) * 8 * k) % k;
-                        s.mesh.geometry.attributes.label.needsUpdate = true; }""", count)
+                        window.scatterlab.labelsChanged(); }""", count)
                     size = page.evaluate("[document.getElementById('canvas').width, document.getElementById('canvas').height]")
                     page.evaluate("window.scatterlab.frameTimes(3)")  # warm-up: compile, upload
                     measured = page.evaluate(f"window.scatterlab.frameTimes({args.frames})")
@@ -98,7 +109,7 @@ def main() -> None:
             finally:
                 proc.send_signal(signal.SIGINT)
                 proc.wait(timeout=30)
-            row = {"benchmark": "paint_frame", "materials": count, "faces": faces, "width": size[0], "height": size[1],
+            row = {"benchmark": "paint_frame", "labels": args.labels, "materials": count, "faces": faces, "width": size[0], "height": size[1],
                    "frames": args.frames, "median_ms": float(np.median(times)), "p90_ms": float(np.percentile(times, 90)),
                    "gpu_median_ms": float(np.median(gpu)) if len(gpu) else None, "renderer": renderer}
             rows.append(row)

@@ -93,18 +93,25 @@ def test_a_truncated_file_is_named(cli, presets, tmp_path):
     assert code == 2 and "cut.binary is truncated" in err
 
 
-def test_render_a_painting_in_a_white_furnace(cli, presets, tmp_path):
+@pytest.mark.parametrize("labels_on", ["vertices", "texture"])
+def test_render_a_painting_in_a_white_furnace(cli, presets, tmp_path, labels_on):
     # a convex painted sphere in a constant environment of radiance 1 and no point light: each point
-    # shows its material's directional albedo (one bounce to the sky) — 0.8 on the Lambertian half
+    # shows its material's directional albedo (one bounce to the sky) — 0.8 on the Lambertian half, red
+    # on the x > 0 half (per vertex, or the texture's columns of φ ∈ [−π/2, π/2) on the globe)
     import trimesh
 
-    from scatterlab.paint.painting import Painting, _from_trimesh
+    from scatterlab.paint.painting import Painting, _from_trimesh, model
     from scatterlab.render.io import read_exr
 
-    mesh = _from_trimesh(trimesh.creation.icosphere(subdivisions=4, radius=0.5))
-    painting = Painting(mesh, ["white-lambert", "red-plastic"],
-                        sources=["synthetic:white-lambert", str(presets / "red-plastic.binary")])
-    painting.labels[mesh.vertices[:, 0] > 0] = 1
+    names, sources = ["white-lambert", "red-plastic"], ["synthetic:white-lambert", str(presets / "red-plastic.binary")]
+    if labels_on == "vertices":
+        mesh = _from_trimesh(trimesh.creation.icosphere(subdivisions=4, radius=0.5))
+        painting = Painting(mesh, names, sources=sources)
+        painting.labels[mesh.vertices[:, 0] > 0] = 1
+    else:
+        painting = Painting(model("globe"), names, sources=sources, texture_size=64)
+        u = (np.arange(64) + 0.5) / 64
+        painting.label_texture()[:, (u < 0.25) | (u >= 0.75)] = 1
     path = painting.save(tmp_path / "sphere.json")
     code, out, err = cli("brdf", "render", "--painting", str(path), "--out", str(tmp_path / "sphere.png"),
                          "--environment-radiance", "1", "--light-intensity", "0", "--camera-elevation", "0",
@@ -118,7 +125,7 @@ def test_render_a_painting_in_a_white_furnace(cli, presets, tmp_path):
     code, _, err = cli("brdf", "render", str(presets / "red-plastic.binary"), "--painting", str(path),
                        "--out", str(tmp_path / "both.png"))
     assert code == 2 and "not both" in err
-    uploaded = Painting(mesh, ["mine"], sources=["upload:mine"])
+    uploaded = Painting(painting.mesh, ["mine"], sources=["upload:mine"])
     code, _, err = cli("brdf", "render", "--painting", str(uploaded.save(tmp_path / "up.json")),
                        "--out", str(tmp_path / "up.png"), "--quiet")
     assert code == 2 and "--materials" in err

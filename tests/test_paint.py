@@ -10,7 +10,8 @@ from scatterlab.brdf.synthetic import PRESETS, AnalyticBRDF
 from scatterlab.errors import ScatterLabError
 from scatterlab.paint import ambient
 from scatterlab.paint.materials import ATLAS_SHAPE, TILE_COLUMNS, PaintMaterial, atlas, reflection_factor
-from scatterlab.paint.painting import Painting, brush_vertices, checksum, default_mesh, load, parse
+from scatterlab.paint.painting import Painting, brush_sites, checksum, default_mesh, load, model, parse
+from scatterlab.paint.texels import texel_points
 
 RNG = np.random.default_rng(7)
 
@@ -84,11 +85,11 @@ def test_atlas_holds_every_bin_in_its_tile():
 def test_the_brush_takes_the_vertices_inside_its_sphere():
     mesh = default_mesh()
     centre, radius = mesh.vertices[100], 0.15
-    inside = brush_vertices(mesh.vertices, centre, radius)
+    inside = brush_sites(mesh.vertices, centre, radius)
     distances = np.linalg.norm(mesh.vertices.astype(float) - centre, axis=1)
     np.testing.assert_array_equal(inside, np.flatnonzero(distances <= radius))
     with pytest.raises(ScatterLabError, match="radius"):
-        brush_vertices(mesh.vertices, centre, 0.0)
+        brush_sites(mesh.vertices, centre, 0.0)
 
 
 def test_undo_and_redo_restore_the_labels_exactly():
@@ -136,6 +137,133 @@ def test_a_saved_painting_loads_with_the_same_labels_and_refuses_another_mesh(tm
         load(tmp_path / "bad.json")
 
 
+# ---- labels in a texture (paper V: "if a UV map is present … write the labels into a texture") ----------
+def _quad(uv_scale=1.0):
+    """The unit square in z = 0, two triangles, uv = (x, y) × uv_scale."""
+    from scatterlab.geometry.meshes import TriangleMesh
+
+    v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
+    return TriangleMesh(v, np.array([[0, 1, 2], [0, 2, 3]], np.uint32), np.tile(np.float32([0, 0, 1]), (4, 1)),
+                        v[:, :2] * uv_scale)
+
+
+def test_each_texel_of_a_square_holds_its_centre_on_the_model():
+    size = 16
+    points = texel_points(_quad(), size)
+    centres = (np.arange(size) + 0.5) / size
+    expected = np.stack(np.meshgrid(centres, centres), axis=-1).reshape(-1, 2)  # row j is v, column i is u
+    np.testing.assert_allclose(points[:, :2], expected, atol=1e-6)
+    np.testing.assert_array_equal(points[:, 2], 0)
+
+
+def test_a_triangle_claims_every_texel_its_square_touches_and_none_far_outside():
+    from scatterlab.geometry.meshes import TriangleMesh
+
+    size = 32
+    quad = _quad()
+    half = TriangleMesh(quad.vertices, quad.faces[:1], quad.normals, quad.uv)  # the triangle u ≥ v
+    covered = ~np.isnan(texel_points(half, size)[:, 0]).reshape(size, size)
+    row, column = np.mgrid[0:size, 0:size]
+    touches = column + 1 > row  # the square [i, i+1] × [j, j+1] meets u ≥ v (the corner (i+1, j) does)
+    beyond = (row + 0.5 - (column + 0.5)) / np.sqrt(2)  # the centre's distance past the diagonal
+    assert np.all(covered[touches])
+    assert not np.any(covered[beyond > np.sqrt(0.5)])
+
+
+def test_the_globe_texels_lie_on_its_sphere_and_cover_its_texture():
+    mesh = model("globe")
+    points = texel_points(mesh, 64)
+    assert not np.isnan(points).any()  # its UVs span the square
+    radius = np.linalg.norm(points - np.array([0, 0, 0.5]), axis=1)
+    # points on the 128-gon's flat triangles: inside the sphere by at most the sagitta r(1 − cos(π/64))
+    assert radius.max() <= 0.5 + 1e-6 and radius.min() >= 0.5 * np.cos(np.pi / 64) - 1e-6
+
+
+def test_texture_painting_is_as_fine_as_its_texels_not_the_mesh():
+    quad, size, radius = _quad(), 64, 0.1
+    texture = Painting(quad, ["a", "b"], texture_size=size)
+    vertices = Painting(quad, ["a", "b"])
+    centre = np.array([0.5, 0.5, 0.0])
+    assert vertices.paint(centre, radius, 1) == 0  # the four corners are all 0.7 away
+    centres = (np.arange(size) + 0.5) / size
+    inside = (centres[None, :] - 0.5) ** 2 + (centres[:, None] - 0.5) ** 2 <= radius ** 2
+    assert texture.paint(centre, radius, 1) == inside.sum() > 100  # ≈ π (0.1 · 64)² = 129 texels
+    np.testing.assert_array_equal(texture.label_texture(), inside.astype(np.uint16))
+    assert texture.undo() and not texture.labels.any()
+
+
+def test_labels_go_into_a_texture_for_a_mesh_with_uvs_and_on_vertices_otherwise():
+    names = ["a", "b"]
+    assert Painting.blank(model("globe"), names, texture_size=32).labels_on == "texture"
+    assert Painting.blank(model("globe"), names, labels_on="vertices").labels_on == "vertices"
+    assert Painting.blank(default_mesh(), names).labels_on == "vertices"
+    assert Painting.blank(_quad(uv_scale=2.0), names).labels_on == "vertices"  # tiled UVs: auto paints vertices
+    with pytest.raises(ScatterLabError, match="no texture coordinates"):
+        Painting.blank(default_mesh(), names, labels_on="texture")
+    with pytest.raises(ScatterLabError, match=r"in \[0, 1\]"):
+        Painting.blank(_quad(uv_scale=2.0), names, labels_on="texture")
+    with pytest.raises(ScatterLabError, match="8 to 4096"):
+        Painting.blank(model("globe"), names, texture_size=4)
+    with pytest.raises(ScatterLabError, match="per texel"):
+        Painting(_quad(), names, labels=np.zeros(4), texture_size=16)
+
+
+def test_a_texture_painting_saves_its_uvs_and_loads_back_and_refuses_other_uvs(tmp_path):
+    from scatterlab.geometry.meshes import TriangleMesh
+
+    globe = model("globe")
+    painting = Painting.blank(globe, ["white", "steel"], ["synthetic:white-lambert", "synthetic:polished-steel"],
+                              texture_size=64)
+    assert painting.paint(globe.vertices[500], 0.2, 1) > 0
+    path = painting.save(tmp_path / "globe.json")
+    data = json.loads(path.read_text())
+    assert data["labels_on"] == "texture" and data["texture_size"] == 64
+    again = load(path)
+    assert again.texture_size == 64 and again.mesh.uv is not None
+    np.testing.assert_array_equal(again.labels, painting.labels)
+    np.testing.assert_array_equal(again.mesh.uv, globe.uv)
+    np.testing.assert_array_equal(again.mesh.normals, globe.normals)  # the file's own, not recomputed
+    shifted = TriangleMesh(globe.vertices, globe.faces, globe.normals, np.clip(globe.uv + 0.01, 0, 1))
+    with pytest.raises(ScatterLabError, match="other texture coordinates"):
+        parse(data, shifted)
+
+
+def test_a_version_1_painting_still_loads():
+    import base64
+
+    mesh = default_mesh()
+    labels = (np.arange(len(mesh.vertices)) % 2).astype("<u2")
+    data = {"format": "scatterlab.painting", "version": 1, "materials": [{"name": "a"}, {"name": "b"}],
+            "vertex_count": len(mesh.vertices), "vertices_sha256": checksum(mesh),
+            "labels": base64.b64encode(labels.tobytes()).decode()}
+    np.testing.assert_array_equal(parse(data, mesh).labels, labels)
+
+
+def test_the_ground_truth_reads_each_hit_material_from_the_label_texture():
+    # a furnace: Lambertian tables under a constant radiance 1 reflect exactly ρ; the square seen from above
+    # (x right, y up) must show its label texture's lower-left quadrant (u, v < ½) and one painted dab
+    from scatterlab.color.display import working_to_srgb
+    from scatterlab.paint.ground_truth import SceneFiles, View, scene_dict
+    from scatterlab.render.plugins import register
+
+    mi = register()
+    colours = {"white": (0.8, 0.8, 0.8), "dark": (0.2, 0.4, 0.6)}
+    palette = [PaintMaterial.from_table(AnalyticBRDF(c, (0.0, 0.0, 0.0), 1.0).table(n), samples=2000)
+               for n, c in colours.items()]
+    painting = Painting(_quad(), list(colours), texture_size=8)
+    painting.label_texture()[:4, :4] = 1
+    assert painting.paint(np.array([0.93, 0.93, 0.0]), 0.05, 1) == 1  # texel (7, 7) alone
+    view = View(eye=(0.5, 0.5, 3.0), target=(0.5, 0.5, 0.0), up=(0.0, 1.0, 0.0), fov_y_deg=2 * np.degrees(np.arctan(0.5 / 3)),
+                width=64, height=64, light_intensity=0.0)
+    mi.set_log_level(mi.LogLevel.Warn)
+    image = np.array(mi.render(mi.load_dict(scene_dict(painting, palette, view, 1.0, SceneFiles())), spp=64))
+    image = working_to_srgb(image.reshape(-1, 3), encode=False, clip=False).reshape(image.shape)
+    texel = image.reshape(8, 8, 8, 8, 3)[:, 1:-1, :, 1:-1].mean(axis=(1, 3))  # each texel's inner 6 × 6 pixels
+    expected = np.where(np.flipud(painting.label_texture())[..., None] == 1, colours["dark"], colours["white"])
+    # per texel 36 pixels × 64 spp; the white region's per-pixel standard error at 64 spp is < 0.02
+    np.testing.assert_allclose(texel, expected, atol=0.02)
+
+
 # ---- the server's API (aiohttp test client) ----------------------------------------------------
 @pytest.fixture(scope="module")
 def palette():
@@ -171,6 +299,36 @@ async def test_api_serves_the_mesh_the_atlases_and_the_environment(aiohttp_clien
     env = np.frombuffer(await (await client.get("/api/environment/0.bin")).read(), "<f4")
     assert env.size == int(np.prod(state["environments"][0]["shape"]))
     assert DIMS == (90, 90, 180)
+
+
+async def test_api_serves_a_label_texture_for_a_mesh_with_uvs(aiohttp_client, palette, tmp_path):
+    import trimesh
+
+    from scatterlab.paint.environment import default_environment
+    from scatterlab.paint.server import PaintApp
+
+    app = PaintApp(list(palette), ["synthetic:white-lambert", "synthetic:polished-steel"], default_mesh(),
+                   [default_environment()], tmp_path / "saved", texture_size=32)
+    client = await aiohttp_client(app.app())
+    assert (await (await client.get("/api/state")).json())["mesh"]["labels_on"] == "vertices"  # the bunny has no UVs
+    globe = model("globe")
+    obj = trimesh.Trimesh(globe.vertices, globe.faces, process=False)
+    obj.visual = trimesh.visual.TextureVisuals(uv=globe.uv)
+    state = await (await client.post("/api/mesh?name=globe.obj", data=obj.export(file_type="obj"))).json()
+    assert state["mesh"]["labels_on"] == "texture" and state["mesh"]["texture_size"] == 32
+    vertices = state["mesh"]["vertex_count"]
+    uv = np.frombuffer(await (await client.get("/api/mesh/uv.bin")).read(), "<f4").reshape(vertices, 2)
+    assert uv.min() >= 0 and uv.max() <= 1
+    sites = np.frombuffer(await (await client.get("/api/mesh/sites.bin")).read(), "<f4").reshape(32 * 32, 3)
+    np.testing.assert_array_equal(sites, texel_points(app.painting.mesh, 32))
+    labels = (np.arange(32 * 32) % 2).astype("<u2")
+    assert (await client.put("/api/labels", data=labels[:-1].tobytes())).status == 400  # one per texel
+    assert (await client.put("/api/labels", data=labels.tobytes())).status == 200
+    assert (await client.post("/api/save?name=globe")).status == 200
+    assert (await client.put("/api/labels", data=np.zeros(32 * 32, "<u2").tobytes())).status == 200
+    assert (await client.post("/api/load?name=globe")).status == 200
+    assert app.painting.texture_size == 32
+    np.testing.assert_array_equal(np.frombuffer(await (await client.get("/api/mesh/labels.bin")).read(), "<u2"), labels)
 
 
 async def test_api_refuses_bad_uploads_with_a_message(aiohttp_client, palette, tmp_path):
@@ -239,6 +397,10 @@ def test_the_paint_command_refuses_bad_input_before_serving(cli, tmp_path):
     assert code == 2 and "does not exist" in err
     code, _, err = cli("paint", "--materials", "white-lambert", "--env", str(tmp_path / "notes.txt"))
     assert code == 2 and ".exr" in err
+    code, _, err = cli("paint", "--materials", "white-lambert", "--mesh", "bunny", "--labels", "texture")
+    assert code == 2 and "no texture coordinates" in err
+    code, _, err = cli("paint", "--texture-size", "4")
+    assert code == 2 and "--texture-size" in err
 
 
 async def test_oversized_bodies_are_refused_with_their_limit_in_the_message(aiohttp_client, palette, tmp_path):

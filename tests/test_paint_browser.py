@@ -31,7 +31,7 @@ def server(tmp_path_factory):
 
 
 @contextlib.contextmanager
-def _page(url: str):
+def _page(url: str, init_script: str | None = None):
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
@@ -41,6 +41,8 @@ def _page(url: str):
         try:
             page = browser.new_page(viewport={"width": 900, "height": 600})
             page.set_default_timeout(WAIT_MS)
+            if init_script:
+                page.add_init_script(init_script)
             page.goto(url)
             page.evaluate("window.scatterlab.ready")
             yield page
@@ -52,17 +54,22 @@ def _labels(page) -> np.ndarray:
     return np.array(page.evaluate("Array.from(window.scatterlab.state.labels)"))
 
 
+def _stroke(page, bucket: int, end=(0.55, 0.55)) -> None:
+    """Pick a bucket and drag the brush from the canvas's (0.45, 0.5) to ``end`` (fractions of its size)."""
+    page.click(f".bucket[data-index='{bucket}']")
+    box = page.locator("#canvas").bounding_box()
+    page.mouse.move(box["x"] + box["width"] * 0.45, box["y"] + box["height"] * 0.5)
+    page.mouse.down()
+    page.mouse.move(box["x"] + box["width"] * end[0], box["y"] + box["height"] * end[1], steps=8)
+    page.mouse.up()
+
+
 def test_paint_a_stroke_undo_redo_save_and_load(server):
     url, folder = server
     with _page(url) as page:
         first = page.evaluate("window.scatterlab.frameHash()")
         assert first["lit"] > 0.5 * first["width"] * first["height"]  # the canvas is not blank
-        page.click(".bucket[data-index='1']")
-        box = page.locator("#canvas").bounding_box()
-        page.mouse.move(box["x"] + box["width"] * 0.45, box["y"] + box["height"] * 0.5)
-        page.mouse.down()
-        page.mouse.move(box["x"] + box["width"] * 0.55, box["y"] + box["height"] * 0.55, steps=8)
-        page.mouse.up()
+        _stroke(page, 1)
         painted = _labels(page)
         assert (painted == 1).sum() > 10
         after = page.evaluate("window.scatterlab.frameHash()")
@@ -177,3 +184,90 @@ def test_side_by_side_shows_two_materials_or_two_lights(server):
         assert left != right
         halves(compare="off")
         assert page.evaluate("window.scatterlab.frameHash()")["hash"] == whole
+
+
+def test_texture_painting_on_the_globe_undoes_exactly_and_matches_the_ground_truth(tmp_path):
+    # two Lambertian tables under a constant environment: page (ρ·E/π = ρL) and path tracer (ρL, one bounce)
+    # agree wherever both read the same material from the label texture; a flipped v or a shifted texel
+    # would swap the painted quadrant's colours across a large part of the frame
+    from scatterlab.brdf.merl import write_merl
+    from scatterlab.brdf.synthetic import AnalyticBRDF
+    from scatterlab.render.io import write_exr
+
+    dark = write_merl(AnalyticBRDF((0.1, 0.3, 0.6), (0.0, 0.0, 0.0), 1.0).table("dark"), tmp_path / "dark.binary")
+    environment = tmp_path / "grey.exr"
+    write_exr(environment, np.full((32, 64, 3), 0.5))
+    with cli_server("paint", "--materials", "white-lambert", str(dark), "--mesh", "globe", "--texture-size", "256",
+                    "--env", str(environment), "--save-dir", str(tmp_path)) as (_, url), _page(url) as page:
+        assert page.evaluate("window.scatterlab.state.info.mesh.labels_on") == "texture"
+        assert "256×256 label texture" in page.text_content("#labels-on")
+        first = page.evaluate("window.scatterlab.frameHash()")
+        _stroke(page, 1, end=(0.5, 0.55))
+        painted = _labels(page)
+        assert painted.size == 256 * 256 and (painted == 1).sum() > 100
+        after = page.evaluate("window.scatterlab.frameHash()")
+        assert after["hash"] != first["hash"]
+        page.click("#undo")
+        assert page.evaluate("window.scatterlab.frameHash()")["hash"] == first["hash"]
+
+        # a quadrant of the texture (u < ½, v < ½: the northern half of one side) in the dark table
+        page.evaluate("""() => { const s = window.scatterlab.state;
+            for (let j = 0; j < 256; j++) for (let i = 0; i < 256; i++) s.labels[256 * j + i] = (i < 128 && j < 128) ? 1 : 0;
+            window.scatterlab.labelsChanged(); }""")
+        page.select_option("#environment", "1")
+        page.fill("#light-intensity", "0")
+        page.dispatch_event("#light-intensity", "input")
+        page.fill("#turn", "-90")  # the quadrant (φ ∈ [0, π): y ≥ 0) turns to x ≥ 0, the view's upper right
+        page.dispatch_event("#turn", "input")
+        frame = page.evaluate("window.scatterlab.frameHash()")
+        assert frame["hash"] != first["hash"]
+        assert page.evaluate("window.scatterlab.truthPass(8)") == 32
+        difference = page.evaluate("[window.scatterlab.state.truthCentreDifference, window.scatterlab.state.truthDifference]")
+        assert difference[0] < 0.01 and difference[1] < 0.015, difference
+
+
+def test_enter_vr_appears_only_where_webxr_offers_immersive_vr(server):
+    # headless Chromium offers no immersive-vr session: no button, the page works as on any screen; a
+    # navigator.xr that offers one (a stand-in for a headset's runtime) gets three.js' ENTER VR button
+    url, _ = server
+    with _page(url) as page:
+        assert page.locator("#VRButton").count() == 0
+    headset = """Object.defineProperty(navigator, 'xr', { value: {
+        isSessionSupported: (mode) => Promise.resolve(mode === 'immersive-vr'),
+        requestSession: () => Promise.reject(new Error('no runtime')), addEventListener() {}, removeEventListener() {} } });"""
+    with _page(url, headset) as page:
+        page.wait_for_selector("#VRButton")
+        assert page.text_content("#VRButton") == "ENTER VR"
+        assert page.evaluate("window.scatterlab.frameHash()")["lit"] > 0  # and the page still draws
+
+
+def test_a_vr_controller_ray_paints_where_it_meets_the_model_on_its_table(server):
+    # the VR path without a headset: the model placed on the table (y up, 30 cm across), a controller ray
+    # from eye height straight ahead; every painted vertex lies within the brush radius of that ray
+    url, _ = server
+    with _page(url) as page:
+        page.click(".bucket[data-index='1']")
+        result = page.evaluate("""() => { const s = window.scatterlab;
+            s.state.labels.fill(0);  // an earlier test's painting may be loaded
+            s.labelsChanged();
+            const before = Uint16Array.from(s.state.labels);
+            s.placeRoot(true);
+            s.beginStroke();
+            const changed = s.paintAlongRay([0, 1.15, 0], [0, 0, -1]);
+            s.endStroke();
+            const world = s.state.mesh.matrixWorld, p = s.state.sites, far = [];
+            const radius = Number(document.getElementById('brush').value) * world.getMaxScaleOnAxis();
+            let worst = 0;
+            for (let i = 0; i < s.state.labels.length; i++) if (s.state.labels[i] !== before[i]) {
+              const v = { x: p[3 * i], y: p[3 * i + 1], z: p[3 * i + 2] };
+              const e = world.elements;  // column-major: the vertex in three.js' world
+              const x = e[0] * v.x + e[4] * v.y + e[8] * v.z + e[12], y = e[1] * v.x + e[5] * v.y + e[9] * v.z + e[13];
+              worst = Math.max(worst, Math.hypot(x - 0, y - 1.15));  // distance from the ray along −z
+            }
+            const missed = s.paintAlongRay([0, 3, 0], [0, 0, -1]);  // far above the table: nothing
+            s.placeRoot(false);
+            return { changed, worst, radius, missed }; }""")
+        assert result["changed"] > 0 and result["missed"] == 0
+        assert result["worst"] <= result["radius"] * (1 + 1e-5), result
+        page.click("#undo")
+        assert (_labels(page) == 0).all()

@@ -12,22 +12,26 @@ from scatterlab.errors import ScatterLabError
 
 @dataclass(frozen=True)
 class TriangleMesh:
-    """Vertices (V, 3) in metres, faces (F, 3) counter-clockwise seen from outside, unit normals (V, 3)."""
+    """Vertices (V, 3) in metres, faces (F, 3) counter-clockwise seen from outside, unit normals (V, 3), and
+    optionally texture coordinates (V, 2)."""
 
     vertices: np.ndarray
     faces: np.ndarray
     normals: np.ndarray
+    uv: np.ndarray | None = None
 
     def flipped(self) -> TriangleMesh:
         """The same surface facing the other way."""
-        return TriangleMesh(self.vertices, self.faces[:, ::-1].copy(), -self.normals)
+        return TriangleMesh(self.vertices, self.faces[:, ::-1].copy(), -self.normals, self.uv)
 
     def __add__(self, other: TriangleMesh) -> TriangleMesh:
         offset = len(self.vertices)
+        both_uv = self.uv is not None and other.uv is not None  # a part without them leaves the sum without
         return TriangleMesh(
             np.concatenate([self.vertices, other.vertices]),
             np.concatenate([self.faces, other.faces + offset]),
             np.concatenate([self.normals, other.normals]),
+            np.concatenate([self.uv, other.uv]) if both_uv else None,
         )
 
     def face_normals(self) -> np.ndarray:

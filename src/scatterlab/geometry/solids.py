@@ -22,7 +22,7 @@ def normalised(mesh: TriangleMesh) -> TriangleMesh:
     if not size > 0:
         raise ScatterLabError("the mesh has no extent")
     centre = np.array([(low[0] + high[0]) / 2, (low[1] + high[1]) / 2, low[2]])
-    return TriangleMesh((mesh.vertices - centre) / size, mesh.faces, mesh.normals)
+    return TriangleMesh((mesh.vertices - centre) / size, mesh.faces, mesh.normals, mesh.uv)
 
 
 def sphere(segments: int = 96) -> TriangleMesh:
@@ -31,6 +31,24 @@ def sphere(segments: int = 96) -> TriangleMesh:
     profile = np.stack([np.sin(theta), -np.cos(theta)], axis=1) * 0.5
     profile[[0, -1], 0] = 0.0
     return normalised(revolve([profile], segments))
+
+
+def globe(segments: int = 96) -> TriangleMesh:
+    """A sphere of diameter 1 with latitude–longitude texture coordinates: u = φ/2π east from +x, v = θ/π
+    from the north pole; the seam's and the poles' vertices are repeated, one per u."""
+    rows, columns = max(segments // 2, 2), max(segments, 3)
+    theta, phi = np.meshgrid(np.linspace(0, np.pi, rows + 1), np.linspace(0, 2 * np.pi, columns + 1), indexing="ij")
+    points = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=-1).reshape(-1, 3)
+    uv = np.stack([phi / (2 * np.pi), theta / np.pi], axis=-1).reshape(-1, 2)
+    index = np.arange(points.shape[0]).reshape(rows + 1, columns + 1)
+    a, b, c, d = index[:-1, :-1], index[:-1, 1:], index[1:, :-1], index[1:, 1:]
+    upper = np.stack([a, c, b], axis=-1)[1:]  # (θ, φ) winds outwards; the pole rows' other half has no area
+    lower = np.stack([b, c, d], axis=-1)[:-1]
+    faces = np.concatenate([upper.reshape(-1, 3), lower.reshape(-1, 3)])
+    used, faces = np.unique(faces, return_inverse=True)  # one pole vertex per pole row is in no triangle
+    points = points[used]
+    points[np.abs(points) < 1e-15] = 0.0
+    return normalised(TriangleMesh(points * 0.5, faces.reshape(-1, 3), points.copy(), uv[used]))
 
 
 def torus(tube_ratio: float = 0.4, segments: int = 96) -> TriangleMesh:

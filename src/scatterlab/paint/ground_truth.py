@@ -2,8 +2,10 @@
 shading is compared against (paper V: "an inspection tool to debug physically based materials"), and
 ``scatterlab brdf render --painting``.
 
-Each face takes the label of its last vertex — WebGL's provoking vertex for the page's ``flat``
-labels — so both show the same faces in each material. The path tracer sees everything the page
+Labels on vertices: each face takes the label of its last vertex — WebGL's provoking vertex for the
+page's ``flat`` labels — so both show the same faces in each material. Labels in a texture: one mesh
+whose BSDF picks each hit's material from the label texture, nearest texel as the page's
+``texelFetch``: a chain of Mitsuba ``blendbsdf`` with one 0/1 mask per material. The path tracer sees everything the page
 approximates: the point light with shadows, the whole environment (not its SH projection and one
 mirror direction), and interreflections.
 """
@@ -93,6 +95,8 @@ class View:
 
 def face_labels(painting: Painting) -> np.ndarray:
     """Each face's material: its last vertex's label (WebGL's provoking vertex)."""
+    if painting.texture_size:
+        raise ScatterLabError("this painting's labels are in a texture: a face can hold several materials")
     return painting.labels[np.asarray(painting.mesh.faces)[:, 2]]
 
 
@@ -128,8 +132,9 @@ class SceneFiles:
 
 def scene_dict(painting: Painting, palette: list[PaintMaterial], view: View, environment: Environment | str | float,
                files: SceneFiles, *, sources: list[str] | None = None, max_depth: int = 4) -> dict:
-    """The Mitsuba scene: one mesh per painted material (two-sided ``merl`` BSDFs), the point light,
-    and the environment (an :class:`Environment`, an EXR file in working RGB, or a constant radiance)."""
+    """The Mitsuba scene: the painted model (two-sided ``merl`` BSDFs; one mesh per material, or one mesh
+    with a label texture), the point light, and the environment (an :class:`Environment`, an EXR file in
+    working RGB, or a constant radiance)."""
     from scatterlab.render.plugins import register
     from scatterlab.render.scenes.building import environment_map
     from scatterlab.render.shapes import mitsuba_mesh
@@ -145,7 +150,6 @@ def scene_dict(painting: Painting, palette: list[PaintMaterial], view: View, env
     vertices = np.asarray(painting.mesh.vertices, float) @ matrix[:3, :3].T + matrix[:3, 3]
     normals = np.asarray(painting.mesh.normals, float) @ normal_matrix.T
     normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
-    labels = face_labels(painting)
     scene: dict[str, Any] = {
         "type": "scene", "integrator": {"type": "path", "max_depth": max_depth},
         "sensor": {"type": "perspective", "fov": view.fov_y_deg, "fov_axis": "y",
@@ -154,15 +158,22 @@ def scene_dict(painting: Painting, palette: list[PaintMaterial], view: View, env
                             "rfilter": {"type": "box"}},
                    "sampler": {"type": "independent", "sample_count": 4}},
     }
-    for label, name in enumerate(painting.materials):
-        faces = np.asarray(painting.mesh.faces)[labels == label]
-        if not len(faces):
-            continue
+
+    def bsdf(label: int):
         source = sources[label] if label < len(sources) else ""
-        bsdf = mi.load_dict({"type": "twosided", "bsdf": {"type": "merl", "filename": files.material(by_name[name], source)}})
-        used, inverse = np.unique(faces, return_inverse=True)
-        part = TriangleMesh(vertices[used], inverse.reshape(-1, 3).astype(np.uint32), normals[used])
-        scene[f"material_{label}"] = mitsuba_mesh(part, f"material_{label}", bsdf=bsdf)
+        material = by_name[painting.materials[label]]
+        return mi.load_dict({"type": "twosided", "bsdf": {"type": "merl", "filename": files.material(material, source)}})
+
+    if painting.texture_size:
+        model = TriangleMesh(vertices, painting.mesh.faces, normals, painting.mesh.uv)
+        scene["painting"] = mitsuba_mesh(model, "painting", bsdf=_label_texture_bsdf(mi, painting.label_texture(), bsdf))
+    else:
+        labels = face_labels(painting)
+        for label in np.unique(labels):
+            faces = np.asarray(painting.mesh.faces)[labels == label]
+            used, inverse = np.unique(faces, return_inverse=True)
+            part = TriangleMesh(vertices[used], inverse.reshape(-1, 3).astype(np.uint32), normals[used])
+            scene[f"material_{label}"] = mitsuba_mesh(part, f"material_{label}", bsdf=bsdf(int(label)))
     if view.light_intensity > 0:
         scene["light"] = {"type": "point", "position": list(view.light_position), "intensity": view.light_intensity}
     if isinstance(environment, Environment):
@@ -172,3 +183,15 @@ def scene_dict(painting: Painting, palette: list[PaintMaterial], view: View, env
     elif environment > 0:
         scene["environment"] = {"type": "constant", "radiance": float(environment)}
     return scene
+
+
+def _label_texture_bsdf(mi, texture: np.ndarray, bsdf):
+    """One BSDF for a label texture: ``blendbsdf`` chained over the materials it uses, each weighted by its
+    0/1 mask (nearest texel, clamped at the edges; Mitsuba's bitmap rows run from v = 0 as the texture's)."""
+    used = np.unique(texture)
+    chained = bsdf(int(used[0]))
+    for label in used[1:]:
+        mask = mi.TensorXf((texture == label).astype(np.float32)[..., None])
+        weight = {"type": "bitmap", "data": mask, "raw": True, "filter_type": "nearest", "wrap_mode": "clamp"}
+        chained = mi.load_dict({"type": "blendbsdf", "weight": weight, "bsdf_0": chained, "bsdf_1": bsdf(int(label))})
+    return chained

@@ -9,13 +9,16 @@ Routes (all but the page and its static files need ``?token=…`` beyond loopbac
 
 ``GET /``                              the page
 ``GET /api/state``                     palette, mesh, environments, light, C
-``GET /api/mesh/{positions|normals|indices|labels}.bin``   little-endian float32 / uint32 / uint16
+``GET /api/mesh/{positions|normals|uv|indices}.bin``   little-endian float32 / float32 / float32 / uint32
+``GET /api/mesh/{sites|labels}.bin``   what the brush tests — the vertices, or each texel's point (NaN off the
+                                       UV charts) — float32 × 3, and their labels, uint16
 ``GET /api/material/{i}/atlas.bin``    the table's atlas, float32 RGBA (810 × 1800 × 4)
 ``GET /api/material/{i}/swatch.png``   a sphere of the material
 ``GET /api/environment/{i}.bin``       float32 RGBA latitude–longitude map (128 × 256)
 ``POST /api/material?name=N``          a MERL ``.binary`` file (its exact size is checked) joins the palette
-``POST /api/mesh?name=FILE.ply``       a mesh (PLY, OBJ, GLB, STL; ≤ 64 MB) replaces the model; labels reset
-``PUT /api/labels``                    the page's labels, uint16 per vertex
+``POST /api/mesh?name=FILE.ply``       a mesh (PLY, OBJ, GLB, STL; ≤ 64 MB) replaces the model; labels reset (in a
+                                       texture when it has UVs and the server was started with --labels auto)
+``PUT /api/labels``                    the page's labels, uint16 per site (vertex, or texel row by row from v = 0)
 ``POST /api/save?name=N[&overwrite=1]`` writes N.json + N.ply into the save folder
 ``GET /api/paintings``                 the saved paintings; ``POST /api/load?name=N`` loads one
 ``POST /api/truth``                    {"view": …, "environment": i, "exposure": x, "tone": 0|1, "passes": n}: n more
@@ -42,7 +45,7 @@ from scatterlab.paint import painting as paintings
 from scatterlab.paint.ambient import shader_coefficients
 from scatterlab.paint.environment import Environment
 from scatterlab.paint.materials import ATLAS_SHAPE, DEFAULT_C, PaintMaterial, atlas
-from scatterlab.paint.painting import MAX_MATERIALS, Painting
+from scatterlab.paint.painting import DEFAULT_TEXTURE_SIZE, MAX_MATERIALS, Painting
 from scatterlab.webapp import guard, read_body, run, token_for
 
 STATIC = Path(__file__).parent / "static"
@@ -65,11 +68,14 @@ class PaintApp:
     """The palette, the painted mesh, the environments and the save folder of one server."""
 
     def __init__(self, materials: list[PaintMaterial], sources: list[str], mesh, environments: list[Environment],
-                 save_dir: Path, *, token: str | None = None) -> None:
+                 save_dir: Path, *, token: str | None = None, labels_on: str = "auto",
+                 texture_size: int = DEFAULT_TEXTURE_SIZE) -> None:
         if not materials:
             raise ScatterLabError("the palette needs at least one material")
         self.materials, self.environments, self.save_dir, self.token = list(materials), environments, save_dir, token
-        self.painting = Painting(mesh, [m.name for m in materials], sources=sources)
+        self.labels_on, self.texture_size = labels_on, texture_size  # for each new mesh
+        self.painting = Painting.blank(mesh, [m.name for m in materials], sources, labels_on=labels_on,
+                                       texture_size=texture_size)
         self._atlases: dict[int, bytes] = {}
         self._truth: tuple | None = None  # (key, progressive renderer, material files) of the last view
         self._truth_lock = asyncio.Lock()
@@ -81,7 +87,8 @@ class PaintApp:
         return {"materials": [m.describe() for m in self.materials], "default_c": DEFAULT_C,
                 "atlas_shape": list(ATLAS_SHAPE),
                 "mesh": {"vertex_count": len(mesh.vertices), "face_count": len(mesh.faces),
-                         "bounds": [lo.tolist(), hi.tolist()]},
+                         "bounds": [lo.tolist(), hi.tolist()], "has_uv": mesh.uv is not None,
+                         "labels_on": self.painting.labels_on, "texture_size": self.painting.texture_size},
                 "environments": [{"name": e.name, "sh": shader_coefficients(e.coefficients),
                                   "shape": list(e.page_image.shape)} for e in self.environments],
                 "saved": self.saved()}
@@ -126,10 +133,11 @@ class PaintApp:
             path = Path(folder) / f"upload{suffix}"
             path.write_bytes(body)
             mesh = paintings.load_mesh(path)
-        self.painting = Painting(mesh, self.painting.materials, sources=self.painting.sources)
+        self.painting = Painting.blank(mesh, self.painting.materials, self.painting.sources, labels_on=self.labels_on,
+                                       texture_size=self.texture_size)
 
     def set_labels(self, body: bytes) -> None:
-        count = len(self.painting.mesh.vertices)
+        count = self.painting.site_count
         if len(body) != 2 * count:
             raise ScatterLabError(f"labels are {count} uint16 values ({2 * count} bytes), got {len(body)} bytes")
         self.painting.set_labels(np.frombuffer(body, "<u2"))
@@ -151,7 +159,8 @@ class PaintApp:
         if missing:
             raise ScatterLabError(f"the painting uses materials not in the palette: {', '.join(missing)}")
         remap = np.array([palette.index(n) for n in loaded.materials], np.uint16)
-        self.painting = Painting(loaded.mesh, palette, remap[loaded.labels], sources=self.painting.sources)
+        self.painting = Painting(loaded.mesh, palette, remap[loaded.labels], sources=self.painting.sources,
+                                 texture_size=loaded.texture_size)
 
     def truth(self, view, environment: int, passes: int):
         """The path-traced image (working RGB) of ``view`` after ``passes`` more passes, and its spp."""
@@ -162,7 +171,8 @@ class PaintApp:
         chosen = self.environment(environment)
         if not 1 <= passes <= MAX_TRUTH_PASSES:
             raise ScatterLabError(f"passes must be 1 to {MAX_TRUTH_PASSES}, got {passes!r}")
-        key = (view, environment, self.painting.labels.tobytes(), len(self.painting.mesh.vertices))
+        key = (view, environment, self.painting.labels.tobytes(), len(self.painting.mesh.vertices),
+               self.painting.texture_size)
         if self._truth is None or self._truth[0] != key:
             mi = register()
             files = self._truth[2] if self._truth else SceneFiles()
@@ -207,14 +217,22 @@ class PaintApp:
     async def get_state(self, request: web.Request) -> web.Response:
         return web.json_response(self.state())
 
-    async def get_mesh(self, request: web.Request) -> web.Response:
-        mesh, part = self.painting.mesh, request.match_info["part"]
-        arrays = {"positions": (mesh.vertices, "<f4"), "normals": (mesh.normals, "<f4"),
-                  "indices": (mesh.faces, "<u4"), "labels": (self.painting.labels, "<u2")}
+    def mesh_part(self, part: str) -> bytes:
+        painting = self.painting
+        mesh = painting.mesh
+        arrays = {"positions": (lambda: mesh.vertices, "<f4"), "normals": (lambda: mesh.normals, "<f4"),
+                  "uv": (lambda: np.zeros((len(mesh.vertices), 2)) if mesh.uv is None else mesh.uv, "<f4"),
+                  "indices": (lambda: mesh.faces, "<u4"), "sites": (lambda: painting.sites, "<f4"),
+                  "labels": (lambda: painting.labels, "<u2")}
         if part not in arrays:
             raise ScatterLabError(f"the mesh parts are {', '.join(arrays)}")
         array, dtype = arrays[part]
-        return web.Response(body=np.ascontiguousarray(array, dtype).tobytes(), content_type="application/octet-stream")
+        return np.ascontiguousarray(array(), dtype).tobytes()
+
+    async def get_mesh(self, request: web.Request) -> web.Response:
+        # the texels' points take seconds on a large mesh the first time: off the event loop
+        body = await asyncio.get_running_loop().run_in_executor(None, self.mesh_part, request.match_info["part"])
+        return web.Response(body=body, content_type="application/octet-stream")
 
     def _index(self, request: web.Request) -> int:
         try:
@@ -252,7 +270,7 @@ class PaintApp:
         return web.json_response(self.state())
 
     async def put_labels(self, request: web.Request) -> web.Response:
-        self.set_labels(await read_body(request, 2 * len(self.painting.mesh.vertices) + 1, "the labels"))
+        self.set_labels(await read_body(request, 2 * self.painting.site_count + 1, "the labels"))
         return web.json_response({"ok": True})
 
     async def post_save(self, request: web.Request) -> web.Response:

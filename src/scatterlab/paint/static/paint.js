@@ -48,6 +48,7 @@ const uniforms = {
   atlas: { value: null }, envMap: { value: null }, sh: { value: Array.from({ length: 9 }, () => new THREE.Vector3()) },
   lightPosition: { value: new THREE.Vector3() }, lightIntensity: { value: 8 }, exposure: { value: 1 }, tone: { value: 1 },
   reflectionC: { value: 1 / Math.PI }, overrideLabel: { value: -1 }, labFromWorld: { value: new THREE.Matrix4() },
+  labelMap: { value: labelTexture(new Uint16Array(1), 1) }, labelMapSize: { value: 0 },
   rho: { value: Array.from({ length: MAX_MATERIALS }, () => new THREE.Vector3()) },
   peakMean: { value: new Array(MAX_MATERIALS).fill(0) },
 };
@@ -64,20 +65,39 @@ scene.add(background);
 const lightMarker = new THREE.Mesh(new THREE.SphereGeometry(0.02, 12, 8), new THREE.MeshBasicMaterial({ color: 0xffee88 }));
 root.add(lightMarker);
 
-const state = { info: null, materials: [], atlases: [], environments: [], mesh: null, labels: null, positions: null,
+// labels: one per site — a vertex (the `label` attribute), or a texel of the label texture (paper V §3)
+const state = { info: null, materials: [], atlases: [], environments: [], mesh: null, labels: null, sites: null,
                 bucket: 0, undo: [], redo: [], stroke: null, frameMs: null, timer: 'cpu' };
+
+// an R × R texture of uint16 labels, row 0 at v = 0 (no flip), fetched texel by texel
+function labelTexture(labels, size) {
+  const texture = new THREE.DataTexture(labels, size, size, THREE.RedIntegerFormat, THREE.UnsignedShortType);
+  texture.internalFormat = 'R16UI';
+  texture.minFilter = texture.magFilter = THREE.NearestFilter; texture.generateMipmaps = false;
+  texture.unpackAlignment = 1;
+  texture.needsUpdate = true;
+  return texture;
+}
 
 // ---- loading -------------------------------------------------------------------------------
 async function loadMesh() {
-  const [positions, normals, indices, labels] = await Promise.all(
-    ['positions', 'normals', 'indices', 'labels'].map((part) => binary(`/api/mesh/${part}.bin`)));
+  const { labels_on: labelsOn, texture_size: size } = state.info.mesh;
+  const parts = ['positions', 'normals', 'uv', 'indices', 'labels', ...(labelsOn === 'texture' ? ['sites'] : [])];
+  const [positions, normals, uv, indices, labels, sites] = await Promise.all(
+    parts.map((part) => binary(`/api/mesh/${part}.bin`)));
   const geometry = new THREE.BufferGeometry();
-  state.positions = new Float32Array(positions);
+  const vertices = new Float32Array(positions);
   state.labels = new Uint16Array(labels);
-  geometry.setAttribute('position', new THREE.BufferAttribute(state.positions, 3));
+  state.sites = sites ? new Float32Array(sites) : vertices;
+  geometry.setAttribute('position', new THREE.BufferAttribute(vertices, 3));
   geometry.setAttribute('normal', new THREE.BufferAttribute(new Float32Array(normals), 3));
-  geometry.setAttribute('label', new THREE.BufferAttribute(state.labels, 1));
+  geometry.setAttribute('uv', new THREE.BufferAttribute(new Float32Array(uv), 2));
+  geometry.setAttribute('label', new THREE.BufferAttribute(sites ? new Uint16Array(vertices.length / 3) : state.labels, 1));
   geometry.setIndex(new THREE.BufferAttribute(new Uint32Array(indices), 1));
+  uniforms.labelMap.value.dispose();
+  uniforms.labelMap.value = sites ? labelTexture(state.labels, size) : labelTexture(new Uint16Array(1), 1);
+  uniforms.labelMapSize.value = sites ? size : 0;
+  $('labels-on').textContent = sites ? `paint goes into a ${size}×${size} label texture` : 'paint goes on the vertices';
   geometry.computeBoundingSphere();
   if (state.mesh) { object.remove(state.mesh); state.mesh.geometry.dispose(); }
   state.mesh = new THREE.Mesh(geometry, surfaceMaterial);
@@ -218,6 +238,13 @@ function dab(clientX, clientY) {
   return dabAlongRay();
 }
 
+// a dab where a ray in three.js' world (a VR controller's) meets the model
+function paintAlongRay(origin, direction) {
+  raycaster.ray.origin.copy(origin);
+  raycaster.ray.direction.copy(direction).normalize();
+  return dabAlongRay();
+}
+
 // a dab where the raycaster's ray (a mouse's, or a VR controller's) meets the model
 function dabAlongRay() {
   const hit = raycaster.intersectObject(state.mesh, false)[0];
@@ -226,9 +253,10 @@ function dabAlongRay() {
   return paintSphere(centre, Number($('brush').value) / object.scale.x, state.bucket);
 }
 
-// the vertices within radius of centre (object space) take label; returns how many changed
+// the sites (vertices or texels' points; NaN never) within radius of centre (object space) take label;
+// returns how many changed
 function paintSphere(centre, radius, label) {
-  const p = state.positions, labels = state.labels, r2 = radius * radius;
+  const p = state.sites, labels = state.labels, r2 = radius * radius;
   let changed = 0;
   for (let i = 0, n = labels.length; i < n; i++) {
     const dx = p[3 * i] - centre.x, dy = p[3 * i + 1] - centre.y, dz = p[3 * i + 2] - centre.z;
@@ -244,7 +272,8 @@ function paintSphere(centre, radius, label) {
 
 // every change of the labels: upload them, redraw, and count it (the ground truth restarts on a new count)
 function labelsChanged() {
-  state.mesh.geometry.attributes.label.needsUpdate = true;
+  if (uniforms.labelMapSize.value) uniforms.labelMap.value.needsUpdate = true;
+  else state.mesh.geometry.attributes.label.needsUpdate = true;
   state.dirty = true;
   state.labelsVersion = (state.labelsVersion || 0) + 1;
 }
@@ -307,11 +336,9 @@ for (const index of [0, 1]) {
 function xrInput() {
   const rotation = new THREE.Matrix4();
   for (const c of xrControllers) {
-    if (c.userData.painting && state.mesh) {
+    if (c.userData.painting && state.mesh) {  // the controller's ray runs along its −z
       rotation.extractRotation(c.matrixWorld);
-      raycaster.ray.origin.setFromMatrixPosition(c.matrixWorld);
-      raycaster.ray.direction.set(0, 0, -1).applyMatrix4(rotation);
-      dabAlongRay();
+      paintAlongRay(new THREE.Vector3().setFromMatrixPosition(c.matrixWorld), new THREE.Vector3(0, 0, -1).applyMatrix4(rotation));
     }
     const pad = c.userData.source && c.userData.source.gamepad;
     if (pad) {  // xr-standard mapping: buttons 4 and 5 are A/B (or X/Y)
@@ -560,7 +587,9 @@ function frameHash() {
 window.scatterlab = {
   ready: start().then(() => true, (error) => { say(`the page could not start: ${error.message}`); throw error; }),
   state, uniforms, camera, object, render, frameHash, evaluateBRDF, paintSphere, undo, redo, save, load, truthPass,
-  endStroke, beginStroke: () => { state.stroke = new Map(); },
+  paintAlongRay: (origin, direction) => paintAlongRay(new THREE.Vector3(...origin), new THREE.Vector3(...direction)),
+  placeRoot,
+  endStroke, labelsChanged, beginStroke: () => { state.stroke = new Map(); },
   reflectionFactor: (i, c) => {
     const m = state.materials[i], peak = (m.f_max[0] + m.f_max[1] + m.f_max[2]) / 3;
     return m.rho_avg > 0 ? Math.min(1, Math.max(0, peak / (c * m.rho_avg) - 1)) : 0;

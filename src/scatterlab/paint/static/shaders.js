@@ -80,9 +80,11 @@ export const SURFACE_VERTEX = /* glsl */ `
 uniform mat4 labFromWorld;
 in float label;
 flat out int vLabel;
+out vec2 vUv;
 out vec3 vWorldPosition;
 out vec3 vWorldNormal;
 void main() {
+  vUv = uv;
   vec4 world = modelMatrix * vec4(position, 1.0);
   vWorldPosition = (labFromWorld * world).xyz;
   vWorldNormal = normalize(mat3(labFromWorld) * mat3(modelMatrix) * normal);  // uniform scales only
@@ -102,16 +104,25 @@ uniform float exposure;
 uniform int tone;
 uniform float reflectionC;
 uniform int overrideLabel;  // >= 0: every face in that material (side-by-side inspection)
+uniform highp usampler2D labelMap;  // labels per texel (row j: v in [j/R, (j+1)/R)) when labelMapSize R > 0
+uniform int labelMapSize;
 uniform mat4 labFromWorld;
 uniform vec3 rho[${maxMaterials}];
 uniform float peakMean[${maxMaterials}];
 flat in int vLabel;
+in vec2 vUv;
 in vec3 vWorldPosition;
 in vec3 vWorldNormal;
 layout(location = 0) out highp vec4 fragColor;
 
+// the nearest texel, as Mitsuba's nearest-filtered bitmap in the ground truth
+int texelLabel() {
+  ivec2 texel = clamp(ivec2(floor(vUv * float(labelMapSize))), ivec2(0), ivec2(labelMapSize - 1));
+  return int(texelFetch(labelMap, texel, 0).r);
+}
+
 void main() {
-  int label = overrideLabel >= 0 ? overrideLabel : vLabel;
+  int label = overrideLabel >= 0 ? overrideLabel : (labelMapSize > 0 ? texelLabel() : vLabel);
   vec3 n = normalize(vWorldNormal);
   vec3 v = normalize((labFromWorld * vec4(cameraPosition, 1.0)).xyz - vWorldPosition);
   if (dot(n, v) < 0.0) n = -n;  // the side the viewer sees
