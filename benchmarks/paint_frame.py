@@ -4,7 +4,8 @@ driven headless, with K measured materials painted over a ~100 k-triangle mesh a
 Starts ``scatterlab paint`` on a UV sphere of about 100 k triangles, paints the vertices (or, with
 ``--labels texture``, a 1024² label texture on a latitude–longitude globe) with K materials in stripes, opens the page in Chromium (Playwright), renders ``--frames`` frames back to
 back (a one-pixel read-back after each waits for it) and prints JSON lines and a summary: median and
-90th percentile of the wall time, and the median of the WebGL timer query where one is offered.
+90th percentile of the wall time, the median of the WebGL timer query where one is offered, and the
+page's brush: ms per dab (radius 0.05, 40 dabs along the equator) over its sites.
 Here Chromium draws with SwiftShader (software WebGL on the CPU), so the figure is the CPU's, not a
 GPU's; on a machine with a GPU, pass ``--gpu`` to let Chromium use it.
 
@@ -95,6 +96,7 @@ def main() -> None:
                     page.goto(url)
                     page.evaluate("window.scatterlab.ready")
                     faces = page.evaluate("window.scatterlab.state.info.mesh.face_count")
+                    sites = page.evaluate("window.scatterlab.state.labels.length")
                     page.evaluate("""(k) => { const s = window.scatterlab.state, p = s.sites;
                         for (let i = 0; i < s.labels.length; i++) s.labels[i] = Math.floor((p[3 * i + 2] + 0.5) * 8 * k) % k;
                         window.scatterlab.labelsChanged(); }""", count)
@@ -102,6 +104,11 @@ def main() -> None:
                     page.evaluate("window.scatterlab.frameTimes(3)")  # warm-up: compile, upload
                     measured = page.evaluate(f"window.scatterlab.frameTimes({args.frames})")
                     times, gpu = np.array(measured["wall"]), np.array(measured["gpu"])
+                    dabs = np.array(page.evaluate("""() => { const s = window.scatterlab, t = [];
+                        for (let k = 0; k < 40; k++) { const t0 = performance.now();  // the page's brush, along the equator
+                          s.paintSphere({ x: 0.5 * Math.cos(k / 7), y: 0.5 * Math.sin(k / 7), z: 0.5 }, 0.05, k % 2);
+                          t.push(performance.now() - t0); }
+                        return t; }"""))
                     renderer = page.evaluate("""() => { const gl = document.getElementById('canvas').getContext('webgl2');
                         const ext = gl.getExtension('WEBGL_debug_renderer_info');
                         return ext ? gl.getParameter(ext.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER); }""")
@@ -111,15 +118,16 @@ def main() -> None:
                 proc.wait(timeout=30)
             row = {"benchmark": "paint_frame", "labels": args.labels, "materials": count, "faces": faces, "width": size[0], "height": size[1],
                    "frames": args.frames, "median_ms": float(np.median(times)), "p90_ms": float(np.percentile(times, 90)),
-                   "gpu_median_ms": float(np.median(gpu)) if len(gpu) else None, "renderer": renderer}
+                   "gpu_median_ms": float(np.median(gpu)) if len(gpu) else None, "renderer": renderer,
+                   "sites": sites, "dab_median_ms": float(np.median(dabs)), "dab_p90_ms": float(np.percentile(dabs, 90))}
             rows.append(row)
             print(json.dumps(row), flush=True)
-    print(f"\n{'materials':>9} {'faces':>7} {'size':>10} {'median ms':>10} {'p90 ms':>8} {'timer ms':>9}  renderer",
-          file=sys.stderr)
+    print(f"\n{'materials':>9} {'faces':>7} {'size':>10} {'median ms':>10} {'p90 ms':>8} {'timer ms':>9} "
+          f"{'sites':>8} {'dab ms':>7}  renderer", file=sys.stderr)
     for r in rows:
         timer = f"{r['gpu_median_ms']:9.1f}" if r["gpu_median_ms"] is not None else " " * 9
         print(f"{r['materials']:9d} {r['faces']:7d} {r['width']:>4}×{r['height']:<5} {r['median_ms']:10.1f} "
-              f"{r['p90_ms']:8.1f} {timer}  {r['renderer']}", file=sys.stderr)
+              f"{r['p90_ms']:8.1f} {timer} {r['sites']:8d} {r['dab_median_ms']:7.2f}  {r['renderer']}", file=sys.stderr)
 
 
 if __name__ == "__main__":

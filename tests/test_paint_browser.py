@@ -209,6 +209,19 @@ def test_texture_painting_on_the_globe_undoes_exactly_and_matches_the_ground_tru
         assert after["hash"] != first["hash"]
         page.click("#undo")
         assert page.evaluate("window.scatterlab.frameHash()")["hash"] == first["hash"]
+        # the brush's grid of cells finds exactly the sites a test of every site finds, for small and
+        # large dabs (centres on and off the sphere)
+        counts = page.evaluate("""() => { const s = window.scatterlab, p = s.state.sites, out = [];
+            for (const [x, y, z, r] of [[0, -0.5, 0.5, 0.03], [0.3, 0.3, 0.9, 0.2], [0, 0, 0.5, 0.7], [0.5, 0, 0.5, 0.05]]) {
+              let brute = 0;
+              for (let i = 0; i < p.length / 3; i++) {
+                const dx = p[3 * i] - x, dy = p[3 * i + 1] - y, dz = p[3 * i + 2] - z;
+                if (dx * dx + dy * dy + dz * dz <= r * r) brute++;
+              }
+              s.beginStroke(); out.push([s.paintSphere({ x, y, z }, r, 1), brute]); s.endStroke(); s.undo();
+            }
+            return out; }""")
+        assert all(grid == brute > 0 for grid, brute in counts), counts
 
         # a quadrant of the texture (u < ½, v < ½: the northern half of one side) in the dark table
         page.evaluate("""() => { const s = window.scatterlab.state;

@@ -89,6 +89,7 @@ async function loadMesh() {
   const vertices = new Float32Array(positions);
   state.labels = new Uint16Array(labels);
   state.sites = sites ? new Float32Array(sites) : vertices;
+  state.grid = siteGrid(state.sites);
   geometry.setAttribute('position', new THREE.BufferAttribute(vertices, 3));
   geometry.setAttribute('normal', new THREE.BufferAttribute(new Float32Array(normals), 3));
   geometry.setAttribute('uv', new THREE.BufferAttribute(new Float32Array(uv), 2));
@@ -253,17 +254,48 @@ function dabAlongRay() {
   return paintSphere(centre, Number($('brush').value) / object.scale.x, state.bucket);
 }
 
+// the sites in a uniform grid of cells (a counting sort by cell), so that a dab visits only the cells
+// its sphere overlaps: a million texels would cost ~20 ms a dab one by one, too slow for VR's 11 ms
+const GRID_CELLS = 32;  // along the sites' longest side
+function siteGrid(p) {
+  const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+  for (let i = 0; i < p.length; i += 3) {
+    if (p[i] !== p[i]) continue;  // NaN: a texel off the UV charts
+    for (let a = 0; a < 3; a++) { lo[a] = Math.min(lo[a], p[i + a]); hi[a] = Math.max(hi[a], p[i + a]); }
+  }
+  const cell = Math.max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 1e-9) / GRID_CELLS;
+  const dims = [0, 1, 2].map((a) => Math.max(1, Math.floor((hi[a] - lo[a]) / cell) + 1));
+  const cellOf = (i) => {
+    if (p[i] !== p[i]) return -1;
+    const c = [0, 1, 2].map((a) => Math.min(dims[a] - 1, Math.floor((p[i + a] - lo[a]) / cell)));
+    return (c[2] * dims[1] + c[1]) * dims[0] + c[0];
+  };
+  const start = new Uint32Array(dims[0] * dims[1] * dims[2] + 1), cells = new Int32Array(p.length / 3);
+  for (let i = 0; i < cells.length; i++) { cells[i] = cellOf(3 * i); if (cells[i] >= 0) start[cells[i] + 1]++; }
+  for (let c = 1; c < start.length; c++) start[c] += start[c - 1];
+  const order = new Uint32Array(start[start.length - 1]), fill = start.slice(0, -1);
+  for (let i = 0; i < cells.length; i++) if (cells[i] >= 0) order[fill[cells[i]]++] = i;
+  return { lo, cell, dims, start, order };
+}
+
 // the sites (vertices or texels' points; NaN never) within radius of centre (object space) take label;
 // returns how many changed
 function paintSphere(centre, radius, label) {
-  const p = state.sites, labels = state.labels, r2 = radius * radius;
+  const p = state.sites, labels = state.labels, r2 = radius * radius, g = state.grid;
+  const c = [centre.x, centre.y, centre.z];
+  const from = [0, 1, 2].map((a) => Math.max(0, Math.floor((c[a] - radius - g.lo[a]) / g.cell)));
+  const to = [0, 1, 2].map((a) => Math.min(g.dims[a] - 1, Math.floor((c[a] + radius - g.lo[a]) / g.cell)));
   let changed = 0;
-  for (let i = 0, n = labels.length; i < n; i++) {
-    const dx = p[3 * i] - centre.x, dy = p[3 * i + 1] - centre.y, dz = p[3 * i + 2] - centre.z;
-    if (dx * dx + dy * dy + dz * dz <= r2 && labels[i] !== label) {
-      if (state.stroke && !state.stroke.has(i)) state.stroke.set(i, labels[i]);
-      labels[i] = label;
-      changed++;
+  for (let z = from[2]; z <= to[2]; z++) for (let y = from[1]; y <= to[1]; y++) for (let x = from[0]; x <= to[0]; x++) {
+    const cellIndex = (z * g.dims[1] + y) * g.dims[0] + x;
+    for (let k = g.start[cellIndex], end = g.start[cellIndex + 1]; k < end; k++) {
+      const i = g.order[k];
+      const dx = p[3 * i] - c[0], dy = p[3 * i + 1] - c[1], dz = p[3 * i + 2] - c[2];
+      if (dx * dx + dy * dy + dz * dz <= r2 && labels[i] !== label) {
+        if (state.stroke && !state.stroke.has(i)) state.stroke.set(i, labels[i]);
+        labels[i] = label;
+        changed++;
+      }
     }
   }
   if (changed) labelsChanged();
