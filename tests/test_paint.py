@@ -10,7 +10,7 @@ from scatterlab.brdf.synthetic import PRESETS, AnalyticBRDF
 from scatterlab.errors import ScatterLabError
 from scatterlab.paint import ambient
 from scatterlab.paint.materials import ATLAS_SHAPE, TILE_COLUMNS, PaintMaterial, atlas, reflection_factor
-from scatterlab.paint.painting import Painting, brush_sites, checksum, default_mesh, load, model, parse
+from scatterlab.paint.painting import Painting, checksum, default_mesh, load, model, parse
 from scatterlab.paint.texels import texel_points
 
 RNG = np.random.default_rng(7)
@@ -85,11 +85,12 @@ def test_atlas_holds_every_bin_in_its_tile():
 def test_the_brush_takes_the_vertices_inside_its_sphere():
     mesh = default_mesh()
     centre, radius = mesh.vertices[100], 0.15
-    inside = brush_sites(mesh.vertices, centre, radius)
+    painting = Painting(mesh, ["a", "b"])
+    painting.paint(centre, radius, 1)
     distances = np.linalg.norm(mesh.vertices.astype(float) - centre, axis=1)
-    np.testing.assert_array_equal(inside, np.flatnonzero(distances <= radius))
+    np.testing.assert_array_equal(np.flatnonzero(painting.labels == 1), np.flatnonzero(distances <= radius))
     with pytest.raises(ScatterLabError, match="radius"):
-        brush_sites(mesh.vertices, centre, 0.0)
+        painting.paint(centre, 0.0, 1)
 
 
 def test_undo_and_redo_restore_the_labels_exactly():

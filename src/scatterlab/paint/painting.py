@@ -95,15 +95,6 @@ def default_mesh() -> TriangleMesh:
     return model()
 
 
-def brush_sites(points: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
-    """Indices of the points (vertices or texels; NaN ones never) inside the brush sphere (paper V §3), in
-    object space."""
-    if not radius > 0:
-        raise ScatterLabError(f"the brush radius must be > 0, got {radius!r}")
-    d = np.asarray(points, np.float64) - np.asarray(centre, np.float64)
-    return np.flatnonzero(np.einsum("ij,ij->i", d, d) <= radius * radius)
-
-
 @dataclass
 class Painting:
     """Labels into ``materials`` (names of the palette's buckets), one per vertex, or — ``texture_size`` R
@@ -167,8 +158,9 @@ class Painting:
         return self._sites
 
     def _brush(self, centre: np.ndarray, radius: float) -> np.ndarray:
-        """:func:`brush_sites` through a k-d tree of the finite sites: a dab on a million texels costs
-        microseconds, not a pass over all of them."""
+        """Indices of the sites (NaN ones never) inside the brush sphere (paper V §3), in object space,
+        through a k-d tree of the finite sites: about a millisecond a dab on a million texels, not a pass
+        over all of them."""
         from scipy.spatial import cKDTree
 
         if not radius > 0:

@@ -97,8 +97,8 @@ def _claim(part, lo, hi, counts, edges, scale, corner_points, size, best, points
     texel, outside, triangle, inside = (row * size + column)[near], outside[near], triangle[near], inside[near]
     order = np.lexsort((outside, texel))  # per texel, the triangle it lies least outside first
     texel = texel[order]
-    chosen = order[np.flatnonzero(np.diff(texel, prepend=-1))]
-    texel = texel[np.flatnonzero(np.diff(texel, prepend=-1))]
+    first = np.flatnonzero(np.diff(texel, prepend=-1))
+    chosen, texel = order[first], texel[first]
     better = outside[chosen] < best[texel]
     texel, chosen = texel[better], chosen[better]
     best[texel] = outside[chosen]
