@@ -155,7 +155,7 @@ def coverage(args) -> None:
     lights = [renderer.main_light]
     per_pixel, lookup = [], []
     for distance in (2.0, 3.2, 5.0):
-        view = replace(description, camera_distance=distance)
+        view = replace(description, camera=replace(description.camera, distance=distance))
         renderer.update(view)
         y, x = np.mgrid[0:side, 0:side]
         film = mi.Point2f(((x + 0.5) / side).ravel(), ((y + 0.5) / side).ravel())

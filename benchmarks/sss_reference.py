@@ -28,6 +28,7 @@ import numpy as np
 
 from scatterlab.render.backend import choose_variant
 from scatterlab.render.progressive import ProgressiveRenderer
+from scatterlab.render.scenes.specs import OrbitLightSpec
 from scatterlab.render.scenes.translucent import load_scene, preset
 
 ESTIMATORS = ("probe", "camera", "thesis")
@@ -35,12 +36,12 @@ MODELS = ("standard", "better", "directional", "pbd")
 #: (label, scene preset, changes): a 0.5 m slab (semi-infinite: where the diffusion models were
 #: derived), the thesis tech report's white-grapefruit bunny lit from the side at two sizes and
 #: from the front, and other materials lit from the side.
-SIDE = {"light_elevation_deg": 20.0, "light_azimuth_deg": 100.0}
+SIDE = {"light": OrbitLightSpec(elevation_deg=20.0, azimuth_deg=100.0)}
 MODEL_CASES = (
-    ("slab", "slab", {"light_elevation_deg": 60.0}),
+    ("slab", "slab", {"light": OrbitLightSpec(elevation_deg=60.0)}),
     ("bunny side", "bunny", SIDE),
     ("bunny 2 cm", "bunny", {**SIDE, "size_m": 0.02}),
-    ("bunny front", "bunny", {"light_elevation_deg": 30.0, "light_azimuth_deg": 30.0}),
+    ("bunny front", "bunny", {"light": OrbitLightSpec(elevation_deg=30.0, azimuth_deg=30.0)}),
     ("torus", "torus", SIDE),
     ("ketchup", "ketchup", SIDE),
     ("skin", "skin", SIDE),

@@ -206,10 +206,10 @@ def test_translucent_and_merl_sweeps_render_each_cell_and_resume(cli, tmp_path):
 
 
 def test_field_sweeps_reject_unknown_fields_and_bad_values(cli, tmp_path):
-    for args, message in ((("sss", "--vary", "colour=1,2"), "no such field"),
+    for args, message in ((("sss", "--vary", "colour=1,2"), "no field 'colour'"),
                           (("sss", "--vary", "material_scale=-1"), "material_scale"),
-                          (("brdf", "--vary", "light_elevation_deg=20"), "--material"),
-                          (("brdf", "--material", str(tmp_path / "none.binary"), "--vary", "fov_deg=20"), "none.binary")):
+                          (("brdf", "--vary", "light.elevation_deg=20"), "--material"),
+                          (("brdf", "--material", str(tmp_path / "none.binary"), "--vary", "camera.fov_deg=20"), "none.binary")):
         code, _, err = cli("sweep", *args, "--out", str(tmp_path / "s"), "--executor", "serial")
         assert code == 2 and message in err and err.strip().count("\n") == 0, err
 

@@ -10,6 +10,7 @@ from scatterlab import ScatterLabError
 from scatterlab.brdf.analysis import bihemispherical_reflectance
 from scatterlab.brdf.merl import write_merl
 from scatterlab.brdf.synthetic import PRESETS
+from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec
 from scatterlab.render.scenes.brdf_sphere import BRDFSphereScene, furnace_reflectance, load_scene
 
 pytestmark = pytest.mark.slow
@@ -77,8 +78,8 @@ def test_sample_and_pdf_agree_by_chi_square(files, name, sampling, theta_i):
 
 def _furnace(path, sampling, passes=8, spp=16, size=96):
     mi = _mi()
-    description = BRDFSphereScene(material_file=str(path), rgb="raw", sampling=sampling, environment_radiance=1.0,
-                                  point_light_intensity=0.0, camera="orthographic", max_depth=2)
+    description = BRDFSphereScene(material_file=str(path), rgb="raw", sampling=sampling, environment=EnvironmentSpec(radiance=1.0),
+                                  light=OrbitLightSpec("none"), projection="orthographic", max_depth=2)
     scene = load_scene(description, size, size)
     images = np.array([np.asarray(mi.render(scene, spp=spp, seed=k)) for k in range(passes)])
     return images, np.array([furnace_reflectance(image) for image in images])
@@ -161,7 +162,7 @@ def test_bad_sphere_scenes_are_clear_errors():
     with pytest.raises(ScatterLabError, match="scene.sampling must be one of tabulated, cosine"):
         BRDFSphereScene(sampling="uniform")
     with pytest.raises(ScatterLabError, match="no light"):
-        BRDFSphereScene(environment_radiance=0.0, point_light_intensity=0.0)
+        BRDFSphereScene(environment=EnvironmentSpec(), light=OrbitLightSpec("none"))
     with pytest.raises(ScatterLabError, match="no material_file"):
         BRDFSphereScene().material()
 

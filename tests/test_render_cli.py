@@ -45,7 +45,7 @@ def test_existing_outputs_are_not_overwritten(cli, tmp_path):
 def test_scene_file_drives_the_render(cli, tmp_path):
     """The image is the library's render of the file's scene (same seed), not of the default one."""
     from scatterlab.render.progressive import ProgressiveRenderer
-    from scatterlab.render.scenes.description import load_json
+    from scatterlab.render.scenes.registry import read_scene
     from scatterlab.render.scenes.liquid_glass import LiquidGlassScene, load_scene
 
     scene = tmp_path / "scene.json"
@@ -53,7 +53,7 @@ def test_scene_file_drives_the_render(cli, tmp_path):
     code, _, err = cli("render", "juice", "--scene", str(scene), "--spp", "4", *SMALL, "--out", str(tmp_path / "a.exr"),
                        "--save-scene", str(tmp_path / "used.json"))
     assert code == 0, err
-    used = load_json(LiquidGlassScene, tmp_path / "used.json")
+    used = read_scene(tmp_path / "used.json", kinds=("liquid",))
     assert used.liquid.parameters["concentration_g_per_l"] == 2.0 and used.camera.distance_m == 0.6
     code, _, err = cli("render", "juice", "--spp", "4", *SMALL, "--out", str(tmp_path / "default.exr"))
     assert code == 0, err

@@ -6,21 +6,22 @@ import numpy as np
 import pytest
 
 from scatterlab import ScatterLabError
-from scatterlab.render.scenes.description import from_dict, load_json, save_json, to_dict
+from scatterlab.render.scenes.description import from_dict, to_dict
+from scatterlab.render.scenes.registry import read_scene, save_scene
 from scatterlab.render.scenes.liquid_glass import CameraSpec, EnvironmentSpec, LiquidGlassScene, LightSpec
 
 
 def test_round_trip(tmp_path):
     scene = LiquidGlassScene(light=LightSpec(elevation_deg=30.0), camera=CameraSpec(distance_m=0.5)).with_liquid(
         concentration_g_per_l=1.5, storage_days=9.5, peeled=True)
-    path = save_json(scene, tmp_path / "scene.json")
-    assert load_json(LiquidGlassScene, path) == scene
+    path = save_scene(scene, tmp_path / "scene.json")
+    assert read_scene(path, kinds=("liquid",)) == scene
 
 
 def test_partial_files_keep_defaults(tmp_path):
     path = tmp_path / "s.json"
     path.write_text(json.dumps({"juice": {"concentration_g_per_l": 2}}))
-    scene = load_json(LiquidGlassScene, path)
+    scene = read_scene(path, kinds=("liquid",))
     assert scene.liquid.parameters["concentration_g_per_l"] == 2.0 and scene.glass == LiquidGlassScene().glass
 
 
@@ -37,21 +38,21 @@ def test_malformed_files_name_the_problem(tmp_path, text, message):
     path = tmp_path / "bad.json"
     path.write_text(text)
     with pytest.raises(ScatterLabError, match=message):
-        load_json(LiquidGlassScene, path)
+        read_scene(path, kinds=("liquid",))
 
 
 def test_missing_file_and_no_clobbering(tmp_path):
     with pytest.raises(ScatterLabError, match="cannot read"):
-        load_json(LiquidGlassScene, tmp_path / "absent.json")
-    path = save_json(LiquidGlassScene(), tmp_path / "s.json")
+        read_scene(tmp_path / "absent.json", kinds=("liquid",))
+    path = save_scene(LiquidGlassScene(), tmp_path / "s.json")
     with pytest.raises(ScatterLabError, match="already exists"):
-        save_json(LiquidGlassScene(), path)
+        save_scene(LiquidGlassScene(), path)
 
 
 def test_dict_layout_is_nested_plain_data():
     data = to_dict(LiquidGlassScene())
     assert set(data) == {"glass", "liquid", "light", "camera", "studio", "environment"}
-    assert data["environment"] == {"file": "", "scale": 1.0, "rotation_deg": 0.0}
+    assert data["environment"] == {"file": "", "scale": 1.0, "rotation_deg": 0.0, "radiance": 0.0}
     assert data["liquid"] == {"model": "juice", "concentration_g_per_l": 0.8, "storage_days": 4.0, "peeled": False,
                               "soluble_solids_g_per_dl": 11.25, "fill_height_m": 0.07}
     assert from_dict(LiquidGlassScene, json.loads(json.dumps(data))) == LiquidGlassScene()
@@ -60,17 +61,17 @@ def test_dict_layout_is_nested_plain_data():
 def test_a_scene_holds_any_liquid_and_round_trips(tmp_path):
     path = tmp_path / "milk.json"
     path.write_text(json.dumps({"liquid": {"model": "milk", "fat_percent": 1.5, "fill_height_m": 0.06}}))
-    scene = load_json(LiquidGlassScene, path)
+    scene = read_scene(path, kinds=("liquid",))
     assert scene.liquid.model == "milk"
     assert scene.liquid.parameters == {"fat_percent": 1.5, "protein_percent": 3.4, "homogenisation_mpa": 20.0}
     assert scene.liquid.fill_height_m == 0.06
-    assert load_json(LiquidGlassScene, save_json(scene, tmp_path / "again.json")) == scene
+    assert read_scene(save_scene(scene, tmp_path / "again.json"), kinds=("liquid",)) == scene
 
 
 def test_pre_liquid_juice_files_still_load_over_the_default_juice(tmp_path):
     path = tmp_path / "old.json"
     path.write_text(json.dumps({"juice": {"storage_days": 9.5, "fill_height_m": 0.05}}))
-    scene = load_json(LiquidGlassScene, path)
+    scene = read_scene(path, kinds=("liquid",))
     assert scene.liquid.model == "juice" and scene.liquid.fill_height_m == 0.05
     assert scene.liquid.parameters["storage_days"] == 9.5
     assert scene.liquid.parameters["concentration_g_per_l"] == 0.8  # the old default juice, not the model's 1 g/l
@@ -87,7 +88,7 @@ def test_bad_liquids_are_named(tmp_path, liquid, message):
     path = tmp_path / "bad.json"
     path.write_text(json.dumps({"liquid": liquid}))
     with pytest.raises(ScatterLabError, match=message):
-        load_json(LiquidGlassScene, path)
+        read_scene(path, kinds=("liquid",))
 
 
 def test_an_environment_lights_the_glass_and_must_exist(tmp_path):
@@ -133,7 +134,7 @@ def test_a_calibrated_camera_images_points_where_its_projection_says(tmp_path, c
     code, out, err = cli("capture", "camera", "--views", str(tmp_path / "views.json"), "--image-size", "160,120",
                          "--out", str(tmp_path / "posed.json"), "--json")
     assert code == 0, err
-    posed = load_json(LiquidGlassScene, tmp_path / "posed.json").camera
+    posed = read_scene(tmp_path / "posed.json", kinds=("liquid",)).camera
     assert posed.pose == "look_at" and np.allclose(posed.position_m, camera.position_m)
     assert np.allclose(posed.principal_offset, camera.principal_offset) and posed.focal_length_mm == camera.focal_length_mm
     with pytest.raises(ScatterLabError, match="square pixels"):

@@ -10,6 +10,7 @@ import pytest
 from scatterlab.errors import ScatterLabError
 from scatterlab.geometry.solids import SOLIDS, candle_light_position
 from scatterlab.render.scenes.description import from_dict, to_dict
+from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec
 from scatterlab.render.scenes.translucent import PRESETS, TranslucentScene, load_scene, preset
 
 SMALL = ("--width", "24", "--height", "18", "--spp", "8", "--quiet")
@@ -158,7 +159,7 @@ def test_the_candle_lights_the_floor_through_its_wall():
     from scatterlab.render.backend import mitsuba
 
     mi = mitsuba()
-    description = preset("candle", environment_radiance=0.0, camera_elevation_deg=45.0, camera_distance=6.0)
+    description = preset("candle", environment=EnvironmentSpec(), camera=OrbitCameraSpec(45.0, 0.0, 6.0))
     image = np.asarray(mi.render(load_scene(description, width=32, height=24), spp=64, seed=1))
     floor = image[-3:]  # the bottom rows show only the floor in front of the holder
     assert floor.mean() > 1e-3
@@ -166,12 +167,12 @@ def test_the_candle_lights_the_floor_through_its_wall():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("light", ["point", "area", "environment"])
+@pytest.mark.parametrize("light", ["point", "area", "none"])
 def test_every_light_type_lights_the_object(light):
     from scatterlab.render.backend import mitsuba
 
     mi = mitsuba()
-    description = preset("marble", light=light, environment_radiance=0.5 if light == "environment" else 0.0)
+    description = preset("marble", light=OrbitLightSpec(light), environment=EnvironmentSpec(radiance=0.5 if light == "none" else 0.0))
     image = np.asarray(mi.render(load_scene(description, width=24, height=18), spp=16, seed=3))
     assert np.all(np.isfinite(image)) and image[6:12, 9:15].mean() > 0.05
 
@@ -186,9 +187,8 @@ def test_a_constant_environment_map_renders_like_a_constant_sky(tmp_path):
     sky = tmp_path / "sky.exr"
     write_exr(sky, np.full((16, 32, 3), 0.5, dtype=np.float32))
     images = {}
-    for name, changes in (("map", {"environment_file": str(sky), "environment_radiance": 1.0}),
-                          ("constant", {"environment_radiance": 0.5})):
-        description = preset("marble", light="environment", irradiance_w_per_m2=0.0, **changes)
+    for name, environment in (("map", EnvironmentSpec(str(sky))), ("constant", EnvironmentSpec(radiance=0.5))):
+        description = preset("marble", light=OrbitLightSpec("none"), environment=environment)
         scene = load_scene(description, width=16, height=12)
         passes = np.array([np.asarray(mi.render(scene, spp=32, seed=k)).mean(axis=(0, 1)) for k in range(12)])
         images[name] = (passes.mean(axis=0), passes.std(axis=0, ddof=1) / np.sqrt(len(passes)))

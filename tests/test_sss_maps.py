@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from scatterlab.errors import ScatterLabError
+from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec
 from scatterlab.render.scenes.translucent import load_scene, preset
 from scatterlab.render.sss_maps.directions import halton_directions, square_to_sphere, stratified_square
 from scatterlab.render.sss_maps.options import MapsOptions
@@ -106,7 +107,7 @@ def test_cavity_layers_carry_the_light_a_concave_object_sends_to_itself():
     radiosity then builds up over frames like progressive radiosity, from below, so it must
     approach the reference without passing it.
     """
-    description = preset("candle", floor=False, environment_radiance=0.0)
+    description = preset("candle", floor=False, environment=EnvironmentSpec())
     reference = _reference_passes(description, passes=16).mean(axis=0)
     mask = reference.mean(axis=2) > 0.05
     ratios = []
@@ -141,7 +142,7 @@ def _floor_mask(description):
 def test_a_point_light_inside_the_candle_matches_the_references_direct_light():
     """Cube-map G-buffer and stereographic look-up (Eq. 13–14) with their exact density: the
     light through the holder's wall equals the reference's direct term (paths of two vertices)."""
-    description = preset("candle", floor=False, environment_radiance=0.0)
+    description = preset("candle", floor=False, environment=EnvironmentSpec())
     reference_passes = _reference_passes(description, passes=16, max_depth=2)
     reference = reference_passes.mean(axis=0)
     maps = _maps(description, frames=24).image
@@ -153,7 +154,7 @@ def test_a_point_light_inside_the_candle_matches_the_references_direct_light():
 
 def test_directional_lights_drawn_from_a_sky_converge_to_its_light():
     """Paper III, Fig. 15, made progressive: fresh directions per frame, E_k = L/(count·pdf)."""
-    description = preset("marble", floor=False, light="environment", environment_radiance=1.0)
+    description = preset("marble", floor=False, light=OrbitLightSpec("none"), environment=EnvironmentSpec(radiance=1.0))
     reference = _reference_passes(description, passes=16).mean(axis=0)
     maps = _maps(description, replace(DIRECT, environment_lights=8), frames=48).image
     mask = reference.mean(axis=2) > 0.05
@@ -183,7 +184,7 @@ def test_moving_the_camera_keeps_the_maps_and_the_image_keeps_converging(marble_
     description, _ = marble_without_floor
     renderer = _maps(description, frames=12)
     before, frames = renderer.radiosity_maps(), renderer.maps.frames
-    moved = replace(description, camera_azimuth_deg=70.0, camera_elevation_deg=35.0)
+    moved = replace(description, camera=replace(description.camera, azimuth_deg=70.0, elevation_deg=35.0))
     assert renderer.update(moved) == "maps"
     renderer.render_pass()
     np.testing.assert_array_equal(renderer.radiosity_maps()[..., 0] > 0, before[..., 0] > 0)
@@ -204,14 +205,14 @@ def test_moving_the_camera_keeps_the_maps_and_the_image_keeps_converging(marble_
 def test_the_cached_radiosity_does_not_depend_on_the_camera(marble_without_floor):
     description, _ = marble_without_floor
     a = _maps(description, frames=3, seed=5)
-    b = _maps(replace(description, camera_azimuth_deg=-120.0, fov_deg=50.0), frames=3, seed=5)
+    b = _maps(replace(description, camera=replace(description.camera, azimuth_deg=-120.0, fov_deg=50.0)), frames=3, seed=5)
     np.testing.assert_array_equal(a.radiosity_maps(), b.radiosity_maps())
 
 
 def test_a_light_or_material_change_restarts_the_maps(marble_without_floor):
     description, _ = marble_without_floor
     renderer = _maps(description, frames=2)
-    assert renderer.update(replace(description, light_azimuth_deg=-30.0)) == "none"
+    assert renderer.update(replace(description, light=replace(description.light, azimuth_deg=-30.0))) == "none"
     assert renderer.maps.frames == 0
 
 
@@ -237,7 +238,7 @@ def test_vpls_move_continuously_with_a_deforming_blob():
 
 def test_the_candle_lights_the_floor_through_vpls_and_not_at_zero_albedo():
     options = MapsOptions(vpls=64, bounce_lights=0, environment_lights=0)
-    candle = preset("candle", environment_radiance=0.0)
+    candle = preset("candle", environment=EnvironmentSpec())
     lit = _maps(candle, options, frames=4).image
     dark = _maps(replace(candle, albedo_scale=0.0), options, frames=4).image
     without = _maps(candle, replace(options, vpls=0), frames=4).image
@@ -298,4 +299,4 @@ def test_the_maps_refuse_area_lights():
     from scatterlab.render.sss_maps.renderer import MapsRenderer
 
     with pytest.raises(ScatterLabError, match="area"):
-        MapsRenderer(preset("marble", light="area"), DIRECT, width=8, height=6)
+        MapsRenderer(preset("marble", light=OrbitLightSpec("area")), DIRECT, width=8, height=6)

@@ -11,6 +11,7 @@ from scatterlab.bssrdf.dipoles import MODELS
 from scatterlab.bssrdf.fresnel import fresnel_reflectance
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.materials.measured import material
+from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec
 from scatterlab.render.scenes.translucent import TranslucentScene, load_scene, preset
 
 pytestmark = pytest.mark.slow
@@ -94,7 +95,7 @@ def test_estimators_match_quadrature_at_a_point(estimator, options):
 # ---------------------------------------------------------------- whole images
 
 def _sphere_scene(**changes) -> TranslucentScene:
-    return preset("marble", **{"camera_distance": 2.2, "fov_deg": 40.0, **changes})
+    return preset("marble", **{"camera": OrbitCameraSpec(20.0, 0.0, 2.2, 40.0), **changes})
 
 
 def test_three_estimators_converge_to_one_image():
@@ -146,8 +147,9 @@ def test_white_non_absorbing_slab_reflects_the_closed_form_and_no_more():
 
 def test_white_sphere_in_a_uniform_sky_does_not_exceed_it():
     """A non-absorbing sphere (standard dipole) in a uniform sky of radiance 1 is on average no brighter than 1."""
-    description = _sphere_scene(material="spectralon", model="standard", light="environment",
-                                irradiance_w_per_m2=0.0, environment_radiance=1.0, floor=False, camera_distance=2.0)
+    description = _sphere_scene(material="spectralon", model="standard", light=OrbitLightSpec("none"),
+                                environment=EnvironmentSpec(radiance=1.0), floor=False,
+                                camera=OrbitCameraSpec(20.0, 0.0, 2.0, 40.0))
     images = pass_images(load_scene(description, width=24, height=24), passes=16, spp=64)
     on_object = np.abs(images.mean(axis=0) - 1.0).max(axis=-1) > 1e-4
     means = images[:, on_object].mean(axis=1)
@@ -188,7 +190,7 @@ def test_zero_albedo_shows_only_the_fresnel_reflection():
 
 def test_ketchup_has_no_colour_shift_against_per_channel_references():
     """Ketchup's σtr differs ~5× between red and blue; the RGB render matches three grey renders, one per band."""
-    description = preset("ketchup", camera_distance=2.2, fov_deg=40.0, floor=False)
+    description = preset("ketchup", camera=OrbitCameraSpec(20.0, 0.0, 2.2, 40.0), floor=False)
     kwargs = {"width": 24, "height": 24}
     rgb = pass_images(load_scene(description, **kwargs), passes=24, spp=64)
     medium = description.medium()
@@ -225,8 +227,8 @@ def display_rmse(image: np.ndarray, truth: np.ndarray, mask: np.ndarray) -> floa
 
 def test_directional_dipole_is_closer_to_the_volume_truth_than_the_standard_dipole():
     """White grapefruit juice (g ≈ 0.55) lit at 20° elevation: brute-force volume rendering vs two dipoles."""
-    description = preset("bunny", shape="sphere", size_m=0.02, light_elevation_deg=20.0, light_azimuth_deg=100.0,
-                         floor=False, camera_distance=2.2, fov_deg=40.0)
+    description = preset("bunny", shape="sphere", size_m=0.02, light=OrbitLightSpec(elevation_deg=20.0, azimuth_deg=100.0),
+                         floor=False, camera=OrbitCameraSpec(20.0, 0.0, 2.2, 40.0))
     size = {"width": 32, "height": 24, "area_lights": True}
     truth = pass_images(load_scene(description, method="volume", **size), passes=16, spp=64, seed=7).mean(axis=0)
     mask = truth.max(axis=-1) > 1e-4
@@ -243,7 +245,7 @@ def test_volume_truth_of_a_thick_slab_matches_the_planar_theory():
     from scatterlab.render.scenes.translucent import scene_dict
 
     mi = _mi()
-    description = preset("slab", floor=False, light_elevation_deg=60.0)
+    description = preset("slab", floor=False, light=OrbitLightSpec(elevation_deg=60.0))
     T = mi.ScalarTransform4f
     top = 0.25 * description.size_m
     sensor = {"type": "orthographic", "film": {"type": "hdrfilm", "width": 4, "height": 4, "rfilter": {"type": "box"}},

@@ -198,7 +198,7 @@ async def test_translucent_mode_picks_materials_moves_the_light_and_keeps_maps_o
             pass
     assert "material must be one of" in data["message"]
     saved = await (await client.get("/api/save/scene.json")).json()
-    assert saved["material"] == "ketchup" and saved["camera_azimuth_deg"] == 40.0
+    assert saved["material"] == "ketchup" and saved["camera"]["azimuth_deg"] == 40.0
     await ws.close()
 
 

@@ -5,7 +5,7 @@ f = k_d (1 − F₀)/π + D_GGX(h; α) G₂(ωᵢ, ωₒ; α) F_Schlick(ωᵢ·h
 Smith's height-uncorrelated G₂ = G₁(ωᵢ) G₁(ωₒ). The diffuse part is scaled by (1 − F₀) so
 that no channel reflects more than it receives (a test checks every table's albedo ≤ 1); F₀ = 0
 means no lobe at all (Schlick's grazing term would otherwise add one). Bin centres below the
-horizon are stored as unmeasured, as in measured tables: continuing the lobe there (with |cos θ|)
+horizon are stored as unmeasured, as in measured tables: continuing the lobe there (with ∣cos θ∣)
 put values of 1/(4 cos θᵢ cos θₒ) → ∞ next to grazing pairs and a polished metal's albedo at
 85° came out 1.2.
 """

@@ -35,7 +35,7 @@ def _dipole_terms(ops, sigma_tr, depth, rho2):
 def standard_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUMPY, params: Any = None):
     """Jensen et al. 2001 (Eq. 4–6): S_d = R_d(r)/π with z_r = 1/σt′, z_v = z_r(1 + 4A/3).
 
-    A = (1 + F_dr)/(1 − F_dr) with Jensen's F_dr polynomial; depends on r = |xₒ − xᵢ| only.
+    A = (1 + F_dr)/(1 − F_dr) with Jensen's F_dr polynomial; depends on r = ∣xₒ − xᵢ∣ only.
     """
     p = params or standard_dipole_parameters(m)
     x = xo - xi

@@ -163,6 +163,8 @@ def run_plot(args: argparse.Namespace) -> int:
 
 
 def run_render(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     from scatterlab.brdf.merl import read_merl
     from scatterlab.errors import ScatterLabError
     from scatterlab.render.io import check_outputs
@@ -174,14 +176,19 @@ def run_render(args: argparse.Namespace) -> int:
     if args.painting:
         return _render_painting(args)
     read_merl(args.file)  # a clear error for a bad file before Mitsuba starts
+    from scatterlab.render.scenes.specs import EnvironmentSpec
+
     radiance = args.environment_radiance if args.environment_radiance is not None else (
         1.0 if args.environment else 0.3)
+    environment = EnvironmentSpec(args.environment, scale=radiance) if args.environment else EnvironmentSpec(
+        radiance=radiance)
+    default = BRDFSphereScene()
+    light = replace(default.light, elevation_deg=args.light_elevation, azimuth_deg=args.light_azimuth,
+                    irradiance_w_per_m2=args.light_intensity / default.light.distance ** 2)
     description = BRDFSphereScene(
         material_file=str(args.file), interpolation=args.interpolation, sampling=args.sampling, rgb=args.rgb,
-        environment_radiance=radiance, environment_file=args.environment or "",
-        point_light_intensity=args.light_intensity, light_elevation_deg=args.light_elevation,
-        light_azimuth_deg=args.light_azimuth, camera_elevation_deg=args.camera_elevation,
-        camera_azimuth_deg=args.camera_azimuth)
+        environment=environment, light=light,
+        camera=replace(default.camera, elevation_deg=args.camera_elevation, azimuth_deg=args.camera_azimuth))
     return _render_and_report(load_scene(description, args.width, args.height, variant=args.variant), args,
                               {"file": str(args.file)})
 

@@ -342,8 +342,9 @@ def run_camera(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from scatterlab.errors import ScatterLabError
-    from scatterlab.render.scenes.description import load_json, save_json, to_dict
+    from scatterlab.render.scenes.description import to_dict
     from scatterlab.render.scenes.liquid_glass import CameraSpec, LiquidGlassScene
+    from scatterlab.render.scenes.registry import read_scene, save_scene
 
     _, views = _views(args.views)
     if args.view >= len(views):
@@ -352,9 +353,9 @@ def run_camera(args: argparse.Namespace) -> int:
     if width < 1 or height < 1 or (width, height) != tuple(args.image_size):
         raise ScatterLabError(f"--image-size must be two positive whole numbers, got {args.image_size}")
     view = views[args.view]
-    description = load_json(LiquidGlassScene, args.scene) if args.scene else LiquidGlassScene()
+    description = read_scene(args.scene, kinds=("liquid",)) if args.scene else LiquidGlassScene()
     posed = replace(description, camera=CameraSpec.from_calibration(view.K, view.R, view.t, width, height))
-    path = save_json(posed, args.out, overwrite=args.overwrite)
+    path = save_scene(posed, args.out, overwrite=args.overwrite)
     if args.json:
         print_json({"file": str(path), "camera": to_dict(posed.camera)})
     print(f"wrote {path} with camera {args.view} of {args.views}", file=sys.stderr)

@@ -64,8 +64,8 @@ def run_fit(args: argparse.Namespace) -> int:
     from scatterlab.files import check_writable
     from scatterlab.fit.liquid_glass import GLASS_FLAGS, fit_liquid, fit_parameters, plot_landscape
     from scatterlab.materials import get_liquid
-    from scatterlab.render.scenes.description import load_json
     from scatterlab.render.scenes.liquid_glass import LiquidGlassScene
+    from scatterlab.render.scenes.registry import read_scene
 
     if args.plot:
         check_writable(args.plot, overwrite=args.overwrite)
@@ -77,7 +77,7 @@ def run_fit(args: argparse.Namespace) -> int:
         raise ScatterLabError(f"unknown --params {', '.join(unknown) or '(none)'}; choose from {', '.join(names)}")
     photo = load_image(args.photo, assume=image_encoding(args))
     region = region_from(args)
-    description = (load_json(LiquidGlassScene, args.scene) if args.scene else LiquidGlassScene()).with_liquid_model(
+    description = (read_scene(args.scene, kinds=("liquid",)) if args.scene else LiquidGlassScene()).with_liquid_model(
         liquid.name)
     parameters = [names[p] for p in requested]
     options = dict(description=description, parameters=parameters, method=args.method, width=args.width,

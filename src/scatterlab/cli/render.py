@@ -106,10 +106,10 @@ def _variant(args: argparse.Namespace) -> str | None:
 
 def scene_description(scene: str | None, model: str | None, changes: dict):
     """The scene (the ``scene`` file or the default) holding liquid ``model`` (the scene's own if None) with ``changes``."""
-    from scatterlab.render.scenes.description import load_json
     from scatterlab.render.scenes.liquid_glass import LiquidGlassScene
+    from scatterlab.render.scenes.registry import read_scene
 
-    description = load_json(LiquidGlassScene, scene) if scene else LiquidGlassScene()
+    description = read_scene(scene, kinds=("liquid",)) if scene else LiquidGlassScene()
     if model is not None:
         description = description.with_liquid_model(model)
     return description.with_liquid(**changes) if changes else description
@@ -123,15 +123,15 @@ def run_liquid(args: argparse.Namespace) -> int:
     from scatterlab.cli._rendering import render_and_write
     from scatterlab.materials import get_liquid
     from scatterlab.render.io import check_outputs
-    from scatterlab.render.scenes.description import save_json
     from scatterlab.render.scenes.liquid_glass import load_scene, scene_optics
+    from scatterlab.render.scenes.registry import save_scene
 
     liquid = args.liquid_model or get_liquid(args.recipe)
     description = scene_description(args.scene, liquid.name, given_values(args, liquid))
     optics = scene_optics(description)  # validates the liquid's parameters before any rendering
     check_outputs(args.out, overwrite=args.overwrite)
     if args.save_scene:
-        save_json(description, args.save_scene, overwrite=args.overwrite)
+        save_scene(description, args.save_scene, overwrite=args.overwrite)
     scene = load_scene(description, width=args.width, height=args.height, optics=optics, integrator=args.integrator,
                        max_depth=_max_depth(args, description), variant=_variant(args))
     rendered = render_and_write(scene, args, default_spp=256)

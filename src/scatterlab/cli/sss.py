@@ -94,7 +94,7 @@ def _scene_arguments(parser: argparse.ArgumentParser, default_scene: str = "marb
                         help="object size in metres, its largest side (default: the scene's, 0.05); the thesis' "
                              "Fig. 9 uses 0.01, 0.1 and 1")
     parser.add_argument("--light", choices=LIGHTS,
-                        help="light type (default: the scene's)")
+                        help="the main light's kind (default: the scene's; none: the environment alone)")
     parser.add_argument("--animation-time", type=number(0, 1e6), metavar="T",
                         help="pose the object at animation time T seconds (the blob deforms over time)")
     parser.add_argument("--width", type=positive_int, default=256, metavar="W")
@@ -135,13 +135,14 @@ def _common_output(parser: argparse.ArgumentParser) -> None:
 def _description(args: argparse.Namespace):
     from dataclasses import replace
 
-    from scatterlab.render.scenes.description import load_json
-    from scatterlab.render.scenes.translucent import TranslucentScene, preset
+    from scatterlab.render.scenes.registry import read_scene
 
-    description = load_json(TranslucentScene, args.scene) if args.scene.lower().endswith(".json") else preset(args.scene)
+    description = read_scene(args.scene, kinds=("translucent",))
     changes = {key: value for key, value in (("model", args.model), ("material", args.material),
-                                             ("size_m", args.scale), ("light", args.light),
+                                             ("size_m", args.scale),
                                              ("time_s", args.animation_time)) if value is not None}
+    if args.light is not None:
+        changes["light"] = replace(description.light, kind=args.light)
     if args.mesh:
         changes.update(shape="mesh", mesh_file=args.mesh)
     return replace(description, **changes) if changes else description
@@ -166,14 +167,14 @@ def run_render(args: argparse.Namespace) -> int:
     from scatterlab.cli._rendering import render_and_write
     from scatterlab.render.backend import mitsuba
     from scatterlab.render.io import check_outputs
-    from scatterlab.render.scenes.description import save_json
+    from scatterlab.render.scenes.registry import save_scene
     from scatterlab.render.scenes.translucent import load_scene
 
     description = _description(args)
     options = _maps_options(args)
     check_outputs(args.out, overwrite=args.overwrite)
     if args.save_scene:
-        save_json(description, args.save_scene, overwrite=args.overwrite)
+        save_scene(description, args.save_scene, overwrite=args.overwrite)
     renderer = scene = None
     if args.method == "maps":
         mitsuba(args.variant)

@@ -1,5 +1,5 @@
-"""``scatterlab sweep render|sss|brdf``: parameter studies of a liquid, a translucent object or a MERL
-sphere, in-process or on Ray, into a resumable result store."""
+"""``scatterlab sweep render|sss|brdf|scene``: parameter studies of a liquid, a translucent object, a MERL
+sphere or any scene kind, in-process or on Ray, into a resumable result store."""
 
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ STORE = ("Writes a result store (DIR: renders/*.exr|png, manifest.jsonl, sheet.p
 
 
 def register(groups: argparse._SubParsersAction) -> None:
+    from scatterlab.render.scenes.registry import SCENE_KINDS, presets
     from scatterlab.render.scenes.translucent import PROGRESSIVE_METHODS
     from scatterlab.render.sss import ESTIMATORS
 
@@ -41,7 +42,7 @@ def register(groups: argparse._SubParsersAction) -> None:
 
     sss = commands.add_parser("sss", help="a translucent object over every combination of scene field values",
                               description="Render a translucent scene (scatterlab sss render's) with its fields — "
-                                          "material, material_scale, model, light_elevation_deg, … — set to every "
+                                          "material, material_scale, model, light.elevation_deg, … — set to every "
                                           "combination of the --vary values. " + STORE)
     sss.add_argument("--scene", default="marble", metavar="PRESET|FILE.json", help="a preset or a scene file")
     _add_field_flag(sss, "material_scale=0.5,1,2 or model=standard,directional")
@@ -53,13 +54,23 @@ def register(groups: argparse._SubParsersAction) -> None:
 
     brdf = commands.add_parser("brdf", help="a MERL sphere over every combination of scene field values",
                                description="Render the MERL preview sphere (scatterlab brdf render's) with its fields "
-                                           "— material_file, light_elevation_deg, camera_azimuth_deg, … — set to "
+                                           "— material_file, light.elevation_deg, camera.azimuth_deg, … — set to "
                                            "every combination of the --vary values. " + STORE)
     brdf.add_argument("--material", metavar="FILE.binary", help="the MERL table (or vary material_file)")
     brdf.add_argument("--scene", metavar="FILE.json", help="a preview-sphere scene file")
-    _add_field_flag(brdf, "material_file=a.binary,b.binary or light_elevation_deg=20,50")
+    _add_field_flag(brdf, "material_file=a.binary,b.binary or light.elevation_deg=20,50")
     _add_common_flags(brdf, width=128, height=128)
     brdf.set_defaults(run=run_sweep_brdf)
+
+    scene = commands.add_parser("scene", help="any scene kind over every combination of scene field values",
+                                description="Render a built-in scene or a scene file of any kind ("
+                                            f"{', '.join(SCENE_KINDS)}) with its fields set to every combination "
+                                            "of the --vary values, with the kind's default options. " + STORE)
+    scene.add_argument("--scene", required=True, metavar="NAME|FILE.json",
+                       help=f"a built-in scene ({', '.join(presets())}) or a scene file")
+    _add_field_flag(scene, "camera.azimuth_deg=0,90,180 or environment.rotation_deg=0,45")
+    _add_common_flags(scene, width=128, height=96)
+    scene.set_defaults(run=run_sweep_scene)
 
 
 def _add_field_flag(parser: argparse.ArgumentParser, example: str) -> None:
@@ -101,13 +112,12 @@ def run_sweep_render(args: argparse.Namespace) -> int:
 
 def run_sweep_sss(args: argparse.Namespace) -> int:
     from scatterlab.distributed.tasks import field_tasks
-    from scatterlab.render.scenes.description import load_json
-    from scatterlab.render.scenes.translucent import TranslucentScene, preset
+    from scatterlab.render.scenes.registry import read_scene
 
-    description = load_json(TranslucentScene, args.scene) if args.scene.lower().endswith(".json") else preset(args.scene)
-    tasks = field_tasks("translucent", description, _field_axes(args.vary, ("mesh_file", "environment_file")),
-                        width=args.width, height=args.height, spp=args.spp, seed=args.seed,
-                        spp_per_pass=args.spp_per_pass, options={"method": args.method, "estimator": args.estimator})
+    description = read_scene(args.scene, kinds=("translucent",))
+    tasks = field_tasks(description, _field_axes(args.vary), width=args.width, height=args.height, spp=args.spp,
+                        seed=args.seed, spp_per_pass=args.spp_per_pass,
+                        options={"method": args.method, "estimator": args.estimator})
     return _run(args, tasks, "translucent sweep")
 
 
@@ -118,25 +128,35 @@ def run_sweep_brdf(args: argparse.Namespace) -> int:
     from scatterlab.distributed.tasks import field_tasks
     from scatterlab.errors import ScatterLabError
     from scatterlab.render.scenes.brdf_sphere import BRDFSphereScene
-    from scatterlab.render.scenes.description import load_json
+    from scatterlab.render.scenes.registry import read_scene
 
-    description = load_json(BRDFSphereScene, args.scene) if args.scene else BRDFSphereScene()
+    description = read_scene(args.scene, kinds=("brdf_sphere",)) if args.scene else BRDFSphereScene()
     if args.material:
         description = replace(description, material_file=str(Path(args.material).resolve()))
-    axes = _field_axes(args.vary, ("material_file", "environment_file"))
+    axes = _field_axes(args.vary)
     files = [v for name, values in axes if name == "material_file" for v in values]
     if not files and not description.material_file:
         raise ScatterLabError("give --material FILE.binary or --vary material_file=…")
     for file in files or [description.material_file]:
         read_merl(file)  # a clear error for a bad table before any worker starts
-    tasks = field_tasks("brdf_sphere", description, axes, width=args.width, height=args.height, spp=args.spp,
+    tasks = field_tasks(description, axes, width=args.width, height=args.height, spp=args.spp,
                         seed=args.seed, spp_per_pass=args.spp_per_pass)
     return _run(args, tasks, "MERL sweep")
 
 
-def _field_axes(texts: list[str], file_fields: tuple[str, ...]) -> list[tuple[str, list]]:
+def run_sweep_scene(args: argparse.Namespace) -> int:
+    from scatterlab.distributed.tasks import field_tasks
+    from scatterlab.render.scenes.registry import kind_of, read_scene
+
+    description = read_scene(args.scene)
+    tasks = field_tasks(description, _field_axes(args.vary), width=args.width, height=args.height, spp=args.spp,
+                        seed=args.seed, spp_per_pass=args.spp_per_pass)
+    return _run(args, tasks, f"{kind_of(description).name} sweep")
+
+
+def _field_axes(texts: list[str]) -> list[tuple[str, list]]:
     """``material_scale=0.5,1`` → ("material_scale", [0.5, 1.0]); integers, numbers, true/false or text
-    (file fields made absolute, since workers may run elsewhere)."""
+    (a field whose name ends in ``file`` holds paths, made absolute, since workers may run elsewhere)."""
     from scatterlab.errors import ScatterLabError
 
     axes = []
@@ -147,7 +167,7 @@ def _field_axes(texts: list[str], file_fields: tuple[str, ...]) -> list[tuple[st
             raise ScatterLabError(f"--vary takes FIELD=V1,V2,…, got {text!r}")
         name = name.strip().replace("-", "_")
         parsed = [_value(v) for v in items]
-        if name in file_fields:
+        if name.rsplit(".", 1)[-1].endswith("file"):
             parsed = [str(Path(v).resolve()) for v in items]
         axes.append((name, parsed))
     return axes

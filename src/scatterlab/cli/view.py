@@ -8,7 +8,7 @@ from scatterlab.cli._arguments import integer
 from scatterlab.materials.liquids import names as liquid_names
 from scatterlab.render.backend import VARIANTS
 from scatterlab.render.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
-from scatterlab.render.scenes.translucent import PRESETS
+from scatterlab.render.scenes.registry import presets
 from scatterlab.viewer.worker import SAMPLES_PER_PASS
 
 
@@ -19,7 +19,8 @@ def register(groups: argparse._SubParsersAction) -> None:
                                            "traced), or a translucent object (scattered-radiosity maps, with a "
                                            "material picker and a movable light).")
     parser.add_argument("--scene", default="juice", metavar="juice|NAME|FILE.json",
-                        help=f"juice (default: the glass of liquid), a built-in translucent scene ({', '.join(PRESETS)}), "
+                        help="juice (default: the glass of liquid), a built-in translucent scene ("
+                             f"{', '.join(n for n, (kind, _) in presets().items() if kind.name == 'translucent')}), "
                              "or a JSON description of either")
     parser.add_argument("--liquid", metavar="NAME|RECIPE.json",
                         help=f"the liquid in the glass: {', '.join(liquid_names())} or a recipe file (default: the "
@@ -38,27 +39,11 @@ def register(groups: argparse._SubParsersAction) -> None:
 
 
 def _scene(name: str):
-    """The juice glass, a translucent preset, or a JSON file of either (told apart by its fields)."""
-    import json
-    from pathlib import Path
+    """The juice glass, a translucent preset, or a JSON file of either."""
+    from scatterlab.render.scenes.registry import read_scene
+    from scatterlab.viewer.server import MODES
 
-    from scatterlab.errors import ScatterLabError
-    from scatterlab.render.scenes.description import load_json
-    from scatterlab.render.scenes.liquid_glass import LiquidGlassScene
-    from scatterlab.render.scenes.translucent import TranslucentScene, preset
-
-    if name == "juice":
-        return LiquidGlassScene()
-    if name in PRESETS:
-        return preset(name)
-    if not name.lower().endswith(".json"):
-        raise ScatterLabError(f"unknown scene {name!r}; give juice, one of {', '.join(PRESETS)}, or a .json file")
-    try:
-        fields = json.loads(Path(name).read_text())
-    except (OSError, ValueError):
-        fields = {}  # load_json reports what is wrong with the file
-    translucent = isinstance(fields, dict) and ("material" in fields or "shape" in fields)
-    return load_json(TranslucentScene if translucent else LiquidGlassScene, name)
+    return read_scene(name, kinds=tuple(MODES))
 
 
 def run_view(args: argparse.Namespace) -> int:

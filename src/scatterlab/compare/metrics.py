@@ -30,7 +30,7 @@ def rmse(reference: np.ndarray, test: np.ndarray, mask: np.ndarray) -> float:
 
 
 def mean_relative_error(reference: np.ndarray, test: np.ndarray, mask: np.ndarray) -> float:
-    """mean |test − ref| / (ref + ε) with ε = 1 % of the reference's mean (avoids division by black)."""
+    """mean ∣test − ref∣ / (ref + ε) with ε = 1 % of the reference's mean (avoids division by black)."""
     eps = 0.01 * float(np.mean(reference[mask])) + 1e-12
     return float(np.mean(np.abs(test[mask] - reference[mask]) / (np.abs(reference[mask]) + eps)))
 

@@ -16,18 +16,14 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from scatterlab.errors import ScatterLabError
-
-#: Scene kinds a worker can build: kind → the ``render.scenes`` module of its description and loader.
-KINDS = {"liquid": "liquid_glass", "translucent": "translucent", "brdf_sphere": "brdf_sphere"}
-#: The description class of each kind, by its module's name for it.
-DESCRIPTIONS = {"liquid": "LiquidGlassScene", "translucent": "TranslucentScene", "brdf_sphere": "BRDFSphereScene"}
+from scatterlab.render.scenes.registry import scene_kind
 
 
 @dataclass(frozen=True)
 class RenderTask:
-    """One image: the scene (kind + description dict), its resolution and sampling, the kind's load
-    options (liquid: ``integrator``, ``max_depth``, ``pixel_filter``; translucent: ``method``,
-    ``estimator``), and the parameters it was made for (for labels and the manifest; they are
+    """One image: the scene (kind + description dict), its resolution and sampling, the kind's build
+    options (:attr:`SceneKind.options <scatterlab.render.scenes.contract.SceneKind.options>`; liquid:
+    ``integrator``, ``max_depth``, ``pixel_filter``; translucent: ``method``, ``estimator``), and the parameters it was made for (for labels and the manifest; they are
     already in ``scene``).
 
     Liquid sweeps use the box pixel filter: it keeps every sample in its own pixel, where a wider
@@ -46,8 +42,7 @@ class RenderTask:
     parameters: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.kind not in KINDS:
-            raise ScatterLabError(f"unknown scene kind {self.kind!r}; choose from {', '.join(KINDS)}")
+        scene_kind(self.kind).check_options(self.options)
         for name in ("width", "height", "spp", "spp_per_pass"):
             if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
                 raise ScatterLabError(f"task {name} must be a positive integer, got {getattr(self, name)!r}")
@@ -73,12 +68,7 @@ class RenderTask:
 
     def description(self) -> Any:
         """The scene description (validated) of the task's kind."""
-        import importlib
-
-        from scatterlab.render.scenes.description import from_dict
-
-        module = importlib.import_module(f"scatterlab.render.scenes.{KINDS[self.kind]}")
-        return from_dict(getattr(module, DESCRIPTIONS[self.kind]), self.scene)
+        return scene_kind(self.kind).from_dict(self.scene)
 
 
 def _cells(axes: Sequence[Sequence[Any]]):
@@ -118,24 +108,25 @@ def sweep_tasks(description: Any, axes: Sequence[tuple[str, str, Sequence[float]
     return tasks
 
 
-def field_tasks(kind: str, description: Any, axes: Sequence[tuple[str, Sequence[Any]]], *, width: int, height: int,
+def field_tasks(description: Any, axes: Sequence[tuple[str, Sequence[Any]]], *, width: int, height: int,
                 spp: int, seed: int = 0, spp_per_pass: int = 4, options: dict | None = None) -> list[RenderTask]:
-    """The ``description`` (a translucent or MERL-sphere scene) with its fields set to every combination
-    of the axes' values (field name, values; first axis fastest), each cell validated by its class."""
-    import dataclasses
+    """The ``description`` (any kind's) with its fields set to every combination of the axes' values
+    (field name — ``camera.azimuth_deg`` for a part's field —, values; first axis fastest), each cell
+    validated by its class."""
+    from scatterlab.render.scenes.description import replaced, to_dict
+    from scatterlab.render.scenes.registry import kind_of
 
-    from scatterlab.render.scenes.description import to_dict
-
-    names = {f.name: f for f in dataclasses.fields(description)}
-    for name, _ in axes:
-        if name not in names:
-            raise ScatterLabError(f"--vary {name}: the scene has no such field; choose from {', '.join(names)}")
+    kind = kind_of(description).name
     if len({a[0] for a in axes}) != len(axes):
         raise ScatterLabError("vary each field once")
+    for name, values in axes:
+        replaced(description, name, values[0])  # an unknown field fails before any task is made
     tasks = []
     for values in _cells([a[1] for a in axes]):
         changes = dict(zip((a[0] for a in axes), values))
-        cell = dataclasses.replace(description, **changes)
+        cell = description
+        for name, value in changes.items():
+            cell = replaced(cell, name, value)
         tasks.append(RenderTask(kind, to_dict(cell), width, height, spp, seed, spp_per_pass, dict(options or {}),
                                 changes))
     return tasks

@@ -3,8 +3,8 @@ only updates the media that changed — so its kernels compile once per scene st
 
 The same class runs in-process (the serial executor) and as a Ray actor; it holds no Ray code.
 An image must not depend on which tasks a worker ran before — whatever the worker count, the
-same seeds give the same images — which :class:`~scatterlab.render.scenes.liquid_glass.LiquidScenes`
-guarantees.
+same seeds give the same images — which :class:`~scatterlab.render.scenes.registry.SceneCache`
+guarantees, for every scene kind.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import time
 from typing import Any
 
 from scatterlab.distributed.tasks import RenderTask
-from scatterlab.render.scenes.liquid_glass import LiquidScenes
+from scatterlab.render.scenes.registry import SceneCache
 
 
 #: Fewest Dr.Jit threads a worker may be given: with a one-thread pool, Mitsuba 3.9 / Dr.Jit 1.5 hang
@@ -34,15 +34,14 @@ class SceneWorker:
         self.mi = mitsuba(variant)
         if threads is not None:
             dr.set_thread_count(max(MIN_THREADS, int(threads)))
-        self._scenes = LiquidScenes()
-        self._others: dict[str, Any] = {}
+        self._scenes = SceneCache()
         self.count_kernels = count_kernels  # Dr.Jit's kernel history (for benchmarks: it keeps every kernel's IR)
         self._kernels: set = set()
         dr.set_flag(dr.JitFlag.KernelHistory, count_kernels)
 
     @property
     def scenes_loaded(self) -> int:
-        return self._scenes.loaded + len(self._others)
+        return self._scenes.loaded
 
     def identity(self) -> dict:
         """Where this worker runs (for the manifest, and for tests that kill it)."""
@@ -74,28 +73,5 @@ class SceneWorker:
         return len(new)
 
     def _scene(self, task: RenderTask) -> Any:
-        """The task's loaded scene. Liquids: one per structure, updated in place; the other kinds: one
-        per description (loading is cheap next to their renders, and the kernels stay cached)."""
-        description = task.description()
-        if task.kind == "liquid":
-            return self._scenes.scene(description, width=task.width, height=task.height, **task.options)
-        key = task.key
-        if key not in self._others:
-            if len(self._others) >= KEPT_SCENES:
-                self._others.pop(next(iter(self._others)))
-            self._others[key] = _load(task, description)
-        return self._others[key]
-
-
-#: Scenes of the non-liquid kinds a worker keeps (each holds its meshes and textures).
-KEPT_SCENES = 4
-
-
-def _load(task: RenderTask, description: Any) -> Any:
-    if task.kind == "translucent":
-        from scatterlab.render.scenes.translucent import load_scene
-
-        return load_scene(description, width=task.width, height=task.height, **task.options)
-    from scatterlab.render.scenes.brdf_sphere import load_scene
-
-    return load_scene(description, task.width, task.height)
+        """The task's loaded scene: one per structure of its kind, updated in place (the kernels compile once)."""
+        return self._scenes.scene(task.description(), width=task.width, height=task.height, **task.options)

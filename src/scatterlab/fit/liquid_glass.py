@@ -56,7 +56,7 @@ class LiquidRenderer:
     def __init__(self, description: LiquidGlassScene, *, width: int, height: int, spp: int,
                  integrator: str | None = None, pixel_filter: str = "box") -> None:
         from scatterlab.render.integrators import DEFAULT_INTEGRATOR
-        from scatterlab.render.scenes.liquid_glass import LiquidScenes
+        from scatterlab.render.scenes.registry import SceneCache
 
         if spp < 1:
             raise ScatterLabError(f"samples per pixel must be ≥ 1, got {spp}")
@@ -65,7 +65,7 @@ class LiquidRenderer:
         self._keys = {p.name: p.key for p in self.liquid.parameters if p.kind == "number"}
         self.options = {"width": width, "height": height, "integrator": integrator or DEFAULT_INTEGRATOR,
                         "max_depth": self.liquid.max_depth, "pixel_filter": pixel_filter}
-        self._scenes = LiquidScenes()  # each render a function of its parameters alone
+        self._scenes = SceneCache()  # each render a function of its parameters alone
         self.scene = self._scenes.scene(description, **self.options)
         self._differentiable = None  # prbvolpath, loaded on the first gradient
 

@@ -55,7 +55,7 @@ from scatterlab.errors import ScatterLabError
 Renderer = Callable[[dict, int], np.ndarray]
 METHODS = ("grid", "grid+refine", "gradient")
 FLAT_FRACTION = 0.5
-#: |correlation| above which two refined parameters are reported as trading off.
+#: ∣correlation∣ above which two refined parameters are reported as trading off.
 TRADE_OFF_CORRELATION = 0.9
 #: A refined estimate whose cost exceeds the best grid point's by this many noise floors has diverged.
 DIVERGED_NOISE_FLOORS = 3.0

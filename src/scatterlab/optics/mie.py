@@ -127,9 +127,9 @@ def _log_derivative(z: np.ndarray, n_max: int) -> np.ndarray:
     """D_n(z) = ψ′_n(z)/ψ_n(z) for n = 0…n_max by downward recurrence (stable for any z).
 
     Bohren & Huffman 1983, Eq. 4.89: D_{n−1} = n/z − 1/(D_n + n/z), started from 0
-    far enough above max(n_max, |z|) that the start error has decayed below double
-    precision: past n ≈ |z| it shrinks like exp(−c (n − |z|)^{3/2} / |z|^{1/2}), so a
-    margin of 12 |z|^{1/3} (+16) suffices.
+    far enough above max(n_max, ∣z∣) that the start error has decayed below double
+    precision: past n ≈ ∣z∣ it shrinks like exp(−c (n − ∣z∣)^{3/2} / ∣z∣^{1/2}), so a
+    margin of 12 ∣z∣^{1/3} (+16) suffices.
     """
     z_max = float(np.abs(z).max())
     start = int(max(n_max, z_max) + 12.0 * z_max ** (1.0 / 3.0)) + 16
@@ -150,7 +150,7 @@ def mie_coefficients(m: np.ndarray, x: np.ndarray) -> Iterator[tuple[int, np.nda
     a_n = [(D_n(mx)/m + n/x) ψ_n(x) − ψ_{n−1}(x)] / [(D_n(mx)/m + n/x) ξ_n(x) − ξ_{n−1}(x)],
     b_n likewise with m D_n(mx). ψ_n comes from the downward D_n(x) (ψ_n = ψ_{n−1}/(D_n + n/x)),
     ξ_n = x h_n^(1)(x) from its (stable) upward recurrence. Each sphere is summed to
-    Wiscombe's n ≤ |x| + 4.05|x|^{1/3} + 2; its coefficients beyond that are 0.
+    Wiscombe's n ≤ ∣x∣ + 4.05∣x∣^{1/3} + 2; its coefficients beyond that are 0.
     """
     m = np.asarray(m, dtype=complex) * np.ones_like(x, dtype=complex)
     x = np.asarray(x, dtype=complex)

@@ -5,26 +5,26 @@ table packed as an atlas (:func:`~scatterlab.paint.brdf_atlas.atlas`), the envir
 coefficients — and the page renders with WebGL2 (three.js, vendored by ``make``) and paints
 client-side; the server keeps the labels it is sent and writes paintings.
 
-Routes (all but the page and its static files need ``?token=…`` beyond loopback):
+Routes (all but the page and its static files need ``?token=…`` beyond loopback)::
 
-``GET /``                              the page
-``GET /api/state``                     palette, mesh, environments, light, C
-``GET /api/mesh/{positions|normals|uv|indices}.bin``   little-endian float32 / float32 / float32 / uint32
-``GET /api/mesh/{sites|labels}.bin``   what the brush tests — the vertices, or each texel's point (NaN off the
+    GET /                              the page
+    GET /api/state                     palette, mesh, environments, light, C
+    GET /api/mesh/{positions|normals|uv|indices}.bin   little-endian float32 / float32 / float32 / uint32
+    GET /api/mesh/{sites|labels}.bin   what the brush tests — the vertices, or each texel's point (NaN off the
                                        UV charts) — float32 × 3, and their labels, uint16
-``GET /api/material/{i}/atlas.bin``    the table's atlas, float32 RGBA (810 × 1800 × 4)
-``GET /api/material/{i}/swatch.png``   a sphere of the material
-``GET /api/environment/{i}.bin``       float32 RGBA latitude–longitude map (128 × 256)
-``POST /api/material?name=N``          a MERL ``.binary`` file (its exact size is checked) joins the palette
-``POST /api/mesh?name=FILE.ply``       a mesh (PLY, OBJ, GLB, STL; ≤ 64 MB) replaces the model; labels reset (in a
+    GET /api/material/{i}/atlas.bin    the table's atlas, float32 RGBA (810 × 1800 × 4)
+    GET /api/material/{i}/swatch.png   a sphere of the material
+    GET /api/environment/{i}.bin       float32 RGBA latitude–longitude map (128 × 256)
+    POST /api/material?name=N          a MERL .binary file (its exact size is checked) joins the palette
+    POST /api/mesh?name=FILE.ply       a mesh (PLY, OBJ, GLB, STL; ≤ 64 MB) replaces the model; labels reset (in a
                                        texture when it has UVs and the server was started with --labels auto)
-``PUT /api/labels``                    the page's labels, uint16 per site (vertex, or texel row by row from v = 0)
-``POST /api/save?name=N[&overwrite=1]`` writes N.json + N.ply into the save folder
-``GET /api/paintings``                 the saved paintings; ``POST /api/load?name=N`` loads one
-``POST /api/truth``                    {"view": …, "environment": i, "exposure": x, "tone": 0|1, "passes": n}: n more
-                                       path-traced passes of that view (the ``merl`` plugin; restarted when the view,
+    PUT /api/labels                    the page's labels, uint16 per site (vertex, or texel row by row from v = 0)
+    POST /api/save?name=N[&overwrite=1] writes N.json + N.ply into the save folder
+    GET /api/paintings                 the saved paintings; POST /api/load?name=N loads one
+    POST /api/truth                    {"view": …, "environment": i, "exposure": x, "tone": 0|1, "passes": n}: n more
+                                       path-traced passes of that view (the merl plugin; restarted when the view,
                                        the labels or the environment change), as a PNG in the page's display
-                                       transform; header ``X-Samples`` holds the samples per pixel so far
+                                       transform; header X-Samples holds the samples per pixel so far
 """
 
 from __future__ import annotations

@@ -7,13 +7,11 @@ variant alone registers nothing, so the physics layers and the backend stay free
 Plain Mitsuba users call :func:`register_current` (``import scatterlab.mitsuba`` does) for the
 variant they set themselves.
 
-| plugin          | kind       | class                                                        |
-|-----------------|------------|--------------------------------------------------------------|
-| ``volpath_mnee``| integrator | :class:`~scatterlab.render.integrators.volpath_mnee.VolpathMNEE` |
-| ``sss_reference``| integrator| :class:`~scatterlab.render.sss.integrator.SSSReference`       |
-| ``sss_maps``    | integrator | :class:`~scatterlab.render.sss_maps.integrator.SSSMaps`       |
-| ``bssrdf``      | BSDF       | :class:`~scatterlab.render.sss.material.BSSRDFMaterial`       |
-| ``merl``        | BSDF       | :class:`~scatterlab.render.merl.bsdf.MerlBSDF`                |
+* ``volpath_mnee`` (integrator): :class:`~scatterlab.render.integrators.volpath_mnee.VolpathMNEE`
+* ``sss_reference`` (integrator): :class:`~scatterlab.render.sss.integrator.SSSReference`
+* ``sss_maps`` (integrator): :class:`~scatterlab.render.sss_maps.integrator.SSSMaps`
+* ``bssrdf`` (BSDF): :class:`~scatterlab.render.sss.material.BSSRDFMaterial`
+* ``merl`` (BSDF): :class:`~scatterlab.render.merl.bsdf.MerlBSDF`
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ race-free and deterministic.
 
 Analysis (§4.2) counts the unoccluded samples N in a 2 × 2-pixel window, d = N / A, and
 adds or removes ΔN = sgn(d_target − d)⌈|d_target − d|⌉ unoccluded samples in the pixel when
-|d_target − d| ≥ d_tolerance (Eq. 1), removing from the fullest of the pixel's four strata
+∣d_target − d∣ ≥ d_tolerance (Eq. 1), removing from the fullest of the pixel's four strata
 and adding to the emptiest (ties broken at random), new samples near the stratum's centre.
 """
 
@@ -120,7 +120,7 @@ def density(masks: np.ndarray) -> np.ndarray:
 
 
 def delta_n(d: np.ndarray, d_target: float, d_tolerance: float) -> np.ndarray:
-    """Eq. 1: ΔN = sgn(d_target − d)⌈|d_target − d|⌉ where |d_target − d| ≥ d_tolerance, else 0."""
+    """Eq. 1: ΔN = sgn(d_target − d)⌈∣d_target − d∣⌉ where ∣d_target − d∣ ≥ d_tolerance, else 0."""
     if not d_target > 0 or d_tolerance < 0:
         raise ScatterLabError("need d_target > 0 and d_tolerance ≥ 0")
     gap = d_target - np.asarray(d, dtype=np.float64)
@@ -182,7 +182,7 @@ def _set_bits(bits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _change_samples(masks: np.ndarray, delta: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """The kernel of :func:`analyse`: each pixel's mask after |ΔN| additions (ΔN > 0) or removals.
-    A symbolic loop, so the kernel is traced and compiled once whatever the largest |ΔN|."""
+    A symbolic loop, so the kernel is traced and compiled once whatever the largest ∣ΔN∣."""
     from scatterlab.render.backend import mitsuba
 
     mi = mitsuba()

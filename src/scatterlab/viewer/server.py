@@ -1,18 +1,18 @@
 """The viewer's web server (aiohttp): page, WebSocket frames and a small JSON API.
 
-Routes (all but ``/`` need ``?token=…`` when the server listens beyond loopback):
+Routes (all but ``/`` need ``?token=…`` when the server listens beyond loopback)::
 
-``GET /``                      the page
-``GET /ws``                    WebSocket: frames (JSON stats, then JPEG bytes); send
-                               ``{"type": "state", "changes": {...}, "moving": bool}``
-``GET /api/state``             current parameters, allowed ranges, worker pid
-``POST /api/photo``            reference photograph (PNG, JPEG, TIFF or EXR; ≤ 32 MB)
-``GET /api/photo.jpg``         the reference, resampled to the render size
-``GET /api/view?mode=difference|error``  |render − photo| ×4, or the log-error map
-``GET /api/compare?patch=X,Y,W,H``       RMSE and SSIM over a patch (render pixels)
-``GET /api/save/image.exr|image.png|scene.json``  downloads of the current state (raw, never denoised)
-``POST /api/recipe``           a recipe (JSON, ≤ 256 kB), checked field by field; it joins the liquid menu
-``GET /api/optics``            the liquid's spectral σs, σa, g, η and RGB values, A and B sides (liquid mode)
+    GET /                      the page
+    GET /ws                    WebSocket: frames (JSON stats, then JPEG bytes); send
+                               {"type": "state", "changes": {...}, "moving": bool}
+    GET /api/state             current parameters, allowed ranges, worker pid
+    POST /api/photo            reference photograph (PNG, JPEG, TIFF or EXR; ≤ 32 MB)
+    GET /api/photo.jpg         the reference, resampled to the render size
+    GET /api/view?mode=difference|error  |render − photo| ×4, or the log-error map
+    GET /api/compare?patch=X,Y,W,H       RMSE and SSIM over a patch (render pixels)
+    GET /api/save/image.exr|image.png|scene.json  downloads of the current state (raw, never denoised)
+    POST /api/recipe           a recipe (JSON, ≤ 256 kB), checked field by field; it joins the liquid menu
+    GET /api/optics            the liquid's spectral σs, σa, g, η and RGB values, A and B sides (liquid mode)
 """
 
 from __future__ import annotations
@@ -45,6 +45,21 @@ IMAGE_MAGIC = {b"\x89PNG": ".png", b"\xff\xd8\xff": ".jpg", b"II*\x00": ".tif", 
 STATIC = Path(__file__).parent / "static"
 
 
+#: The scene kinds the viewer shows, with the state its page edits.
+MODES = {"liquid": ViewState, "translucent": TranslucentViewState}
+
+
+def viewer_mode(scene: object) -> str:
+    """The scene's kind, if the viewer shows it."""
+    from scatterlab.render.scenes.registry import kind_of
+
+    kind = kind_of(scene).name
+    if kind not in MODES:
+        raise ScatterLabError(f"the viewer shows {' and '.join(MODES)} scenes, not {kind} scenes "
+                              "(render those with scatterlab sweep scene or the library)")
+    return kind
+
+
 class Viewer:
     """One render worker shared by every page connected to this server.
 
@@ -56,9 +71,9 @@ class Viewer:
                  token: str | None = None, variant: str | None = None, integrator: str | None = None,
                  spp_per_pass: int | None = None) -> None:
         self.scene, self.width, self.height, self.token = scene, width, height, token
-        translucent = isinstance(scene, TranslucentScene)
-        self.mode = "translucent" if translucent else "liquid"
-        self.state_type = TranslucentViewState if translucent else ViewState
+        self.mode = viewer_mode(scene)
+        self.state_type = MODES[self.mode]
+        translucent = self.mode == "translucent"
         self.state = self.state_type.from_scene(scene)
         #: Liquids the page may pick: the built-in ones, the scene's, and recipes uploaded to this server.
         self.liquids = list(dict.fromkeys([*liquid_names(), *([] if translucent else [scene.liquid.model])]))

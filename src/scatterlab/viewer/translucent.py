@@ -40,13 +40,15 @@ class TranslucentViewState(EditableState):
 
     @classmethod
     def from_scene(cls, scene: TranslucentScene) -> TranslucentViewState:
-        return cls(scene.material, scene.size_m, scene.light_azimuth_deg, scene.light_elevation_deg,
-                   scene.camera_azimuth_deg, scene.camera_elevation_deg, scene.camera_distance)
+        return cls(scene.material, scene.size_m, scene.light.azimuth_deg, scene.light.elevation_deg,
+                   scene.camera.azimuth_deg, scene.camera.elevation_deg, scene.camera.distance)
 
     def apply(self, scene: TranslucentScene) -> TranslucentScene:
-        return replace(scene, material=self.material, size_m=self.size_m, light_azimuth_deg=self.light_azimuth_deg,
-                       light_elevation_deg=self.light_elevation_deg, camera_azimuth_deg=self.azimuth_deg,
-                       camera_elevation_deg=self.elevation_deg, camera_distance=self.distance)
+        return replace(scene, material=self.material, size_m=self.size_m,
+                       light=replace(scene.light, azimuth_deg=self.light_azimuth_deg,
+                                     elevation_deg=self.light_elevation_deg),
+                       camera=replace(scene.camera, azimuth_deg=self.azimuth_deg, elevation_deg=self.elevation_deg,
+                                      distance=self.distance))
 
 
 def run(commands, frames, scene: dict, width: int, height: int, variant: str | None) -> None:

@@ -7,7 +7,7 @@ lands on an emitter. Two pieces make next-event estimation through such chains p
 * :func:`trace_chain` follows ω₀ through the interfaces and carries ray differentials
   with respect to ω₀ (Igehy 1999, "Tracing ray differentials", Eqs. 10–18, with the
   interpolated shading normal's derivative from the mesh), giving the Jacobian
-  ∂y/∂ω₀ of the landing point y: |det| is the area on the emitter per unit solid angle
+  ∂y/∂ω₀ of the landing point y: ∣det∣ is the area on the emitter per unit solid angle
   at x₀, the generalised geometry term of a specular chain (Hanika et al. 2015, §4).
 * :func:`solve_chain` finds ω₀ such that the chain lands on a given emitter point y by
   Newton's method on that map — the shooting form of manifold next-event estimation
@@ -32,7 +32,7 @@ import mitsuba as mi
 #: the Fresnel reflectance is 1 (total internal reflection, see :func:`chain_event`).
 REFRACT_SAMPLE = 0.99999994
 
-#: Newton stops when the landing point is this close to the target, relative to |y − x₀|.
+#: Newton stops when the landing point is this close to the target, relative to ∣y − x₀∣.
 RELATIVE_TOLERANCE = 1e-3
 
 #: Largest Newton step on the unit sphere (radians): keeps the iteration in one basin.
@@ -79,7 +79,7 @@ def refract_differential(D: Any, D_out: Any, N: Any, dD: Any, dN: Any, eta: Any)
     """Direction differential through refraction D' = ηD + μN, η = n_incident/n_transmitted (Igehy Eq. 16–18).
 
     N may face either way; c = D·N and c' = D'·N then share their sign, and
-    dc' = η² c dc / c' follows from |D'| = 1.
+    dc' = η² c dc / c' follows from ∣D'∣ = 1.
     """
     c, c_out = dr.dot(D, N), dr.dot(D_out, N)
     mu = c_out - eta * c
@@ -114,7 +114,7 @@ def direction_differential(D: Any, D_out: Any, N: Any, dD: Any, dN: Any, eta: An
 
 
 def landing_jacobian(dPa: Any, dPb: Any, n: Any) -> Any:
-    """|det ∂y/∂ω₀|: emitter area per unit solid angle at the chain's start."""
+    """∣det ∂y/∂ω₀∣: emitter area per unit solid angle at the chain's start."""
     return dr.abs(dr.dot(dr.cross(dPa, dPb), n))
 
 

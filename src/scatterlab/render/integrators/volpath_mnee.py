@@ -17,12 +17,12 @@ and the homogeneous media's transmittance on the way. Design note:
 strategies: path sampling (phase function / BSDF, free flights, lobe choices) and chain
 NEE. Both are weighted by the balance heuristic with densities in solid angle at x₀:
 p_path = p_dir(ω₀) · Π P(no scattering) · Π P(refraction lobe), and
-p_nee = q · p_A(y) · |det ∂y/∂ω₀| · 1[solver(x₀, y) finds this chain], q the
+p_nee = q · p_A(y) · ∣det ∂y/∂ω₀∣ · 1[solver(x₀, y) finds this chain], q the
 probability that NEE is attempted (Russian roulette, below). The indicator is
 evaluated exactly — the solver is deterministic given (x₀, y), and a path-sampled chain
 that reaches an emitter re-runs it — so Newton failures, missed solutions and multiple
 chains only cost variance, never bias. The MIS denominator p_nee + p_path also keeps
-near-caustic connections (|det| → 0) bounded.
+near-caustic connections (∣det∣ → 0) bounded.
 
 Free-flight distances are sampled from the scattering coefficient of one colour channel
 chosen per path, with absorption as a weight, and the path is weighted by the mean of
@@ -138,17 +138,24 @@ class VolpathMNEE(mi.SamplingIntegrator):
 
     .. pluginparameters::
 
-    =================== ======= ==========================================================
-    ``max_depth``       int     longest path; −1: none (default 256, parsed by
-                                :func:`~scatterlab.render.integrators.properties.path_depths`)
-    ``rr_depth``        int     depth at which Russian roulette starts (default 5)
-    ``rr_cap_depth``    int     segments after which roulette survives with ≤ 0.95, so that
-                                every path ends, unbiased (default 65536,
-                                :mod:`~scatterlab.render.integrators.roulette`)
-    ``max_interfaces``  int     refractions per chain, 0–16 (default 4)
-    ``newton_iterations`` int   Newton steps per chain (default 5)
-    ``nee_threshold``   float   NEE attempted with probability min(1, 4π p/threshold) (default 1)
-    =================== ======= ==========================================================
+     * - max_depth
+       - |int|
+       - Longest path; −1: none (default 256, parsed by :func:`~scatterlab.render.integrators.properties.path_depths`)
+     * - rr_depth
+       - |int|
+       - Depth at which Russian roulette starts (default 5)
+     * - rr_cap_depth
+       - |int|
+       - Segments after which roulette survives with ≤ 0.95, so that every path ends, unbiased (default 65536, :mod:`~scatterlab.render.integrators.roulette`)
+     * - max_interfaces
+       - |int|
+       - Refractions per chain, 0–16 (default 4)
+     * - newton_iterations
+       - |int|
+       - Newton steps per chain (default 5)
+     * - nee_threshold
+       - |float|
+       - NEE attempted with probability min(1, 4π p/threshold) (default 1)
 
     ``mi.load_dict({"type": "volpath_mnee", "max_depth": -1})`` after
     :func:`scatterlab.render.plugins.register`.

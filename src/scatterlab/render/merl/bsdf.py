@@ -22,13 +22,18 @@ class MerlBSDF(mi.BSDF):
 
     .. pluginparameters::
 
-    ================= ======== ==================================================================
-    ``filename``      string   the MERL ``.binary`` file (required)
-    ``interpolation`` string   ``trilinear`` (default; over the measured neighbours) or ``nearest``
-    ``sampling``      string   ``tabulated`` (default: half-vector tables) or ``cosine``
-    ``rgb``           string   ``srgb`` (default): the file's RGB is linear sRGB, converted to the
-                               working RGB; ``raw``: used as stored (× the format's scale factors)
-    ================= ======== ==================================================================
+     * - filename
+       - |string|
+       - The MERL ``.binary`` file (required)
+     * - interpolation
+       - |string|
+       - ``trilinear`` (default; over the measured neighbours) or ``nearest``
+     * - sampling
+       - |string|
+       - ``tabulated`` (default: half-vector tables) or ``cosine``
+     * - rgb
+       - |string|
+       - ``srgb`` (default): the file's RGB is linear sRGB, converted to the working RGB; ``raw``: used as stored (× the format's scale factors)
 
     XML: ``<bsdf type="merl"><string name="filename" value="gold.binary"/></bsdf>``;
     Python: ``{"type": "merl", "filename": "gold.binary"}`` (after

@@ -8,7 +8,7 @@ density, so ``sample`` and ``pdf`` agree by construction. The map (u, v) → h u
 own θ_h = (π/2) v² (resolution at the specular peak) and φ_h = π u on one half (the lobe is
 symmetric about the plane of incidence; a coin picks the side), and ωₒ = 2(ωᵢ·h)h − ωᵢ:
 
-    dω_h = sin θ_h · π v · π du dv,   dωₒ = 4 |ωₒ·h| dω_h,   p(ωₒ) = ½ p_uv / (4 |ωₒ·h| π² v sin θ_h).
+    dω_h = sin θ_h · π v · π du dv,   dωₒ = 4 ∣ωₒ·h∣ dω_h,   p(ωₒ) = ½ p_uv / (4 ∣ωₒ·h∣ π² v sin θ_h).
 
 In half-vector space a microfacet lobe stays at the normal whatever θᵢ is, so linear
 interpolation in θᵢ is accurate. Each table is a mixture: a fraction :data:`DEFENSIVE_FRACTION`

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -20,9 +19,19 @@ import numpy as np
 from scatterlab._validate import check_fields
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.merl import INTERPOLATIONS, RGB_READINGS, SAMPLING
-from scatterlab.render.scenes.building import environment_map, orbit
+from scatterlab.render.scenes.contract import SceneKind, move_orbit_camera, orbit_structure
+from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec
 
-Camera = Literal["perspective", "orthographic"]
+Projection = Literal["perspective", "orthographic"]
+#: The closest a camera or a light may come to the sphere's centre, in radii.
+MIN_DISTANCE = 1.5
+
+#: Keys of files written before the scene had a camera, light and environment of their own.
+_FLAT_KEYS = {"camera_elevation_deg": ("camera", "elevation_deg"), "camera_azimuth_deg": ("camera", "azimuth_deg"),
+              "camera_distance": ("camera", "distance"), "fov_deg": ("camera", "fov_deg"),
+              "light_elevation_deg": ("light", "elevation_deg"), "light_azimuth_deg": ("light", "azimuth_deg"),
+              "light_distance": ("light", "distance"),
+              "environment_radiance": ("environment", "radiance"), "environment_file": ("environment", "file")}
 
 
 @dataclass(frozen=True)
@@ -33,34 +42,26 @@ class BRDFSphereScene:
     interpolation: str = "trilinear"
     sampling: str = "tabulated"
     rgb: str = "srgb"
-    environment_radiance: float = 0.3
-    environment_file: str = ""
-    point_light_intensity: float = 20.0
-    light_elevation_deg: float = 50.0
-    light_azimuth_deg: float = -40.0
-    light_distance: float = 6.0
-    camera: Camera = "perspective"
-    camera_elevation_deg: float = 15.0
-    camera_azimuth_deg: float = 0.0
-    camera_distance: float = 5.0
-    fov_deg: float = 30.0
+    environment: EnvironmentSpec = EnvironmentSpec(radiance=0.3)
+    light: OrbitLightSpec = OrbitLightSpec("point", 50.0, -40.0, 6.0, 20.0 / 6.0**2)
+    projection: Projection = "perspective"
+    camera: OrbitCameraSpec = OrbitCameraSpec(15.0, 0.0, 5.0, 30.0)
     max_depth: int = 3
 
     def __post_init__(self) -> None:
-        check_fields(self, "scene", {
-            "environment_radiance": (0.0, 1e6), "point_light_intensity": (0.0, 1e9),
-            "light_elevation_deg": (-90.0, 90.0), "light_azimuth_deg": (-360.0, 360.0),
-            "light_distance": (1.5, 1e4), "camera_elevation_deg": (-89.0, 89.0),
-            "camera_azimuth_deg": (-360.0, 360.0), "camera_distance": (1.5, 1e4), "fov_deg": (1.0, 150.0),
-            "max_depth": (-1, 1 << 16),
-        })
-        for name, allowed in (("interpolation", INTERPOLATIONS), ("sampling", SAMPLING), ("rgb", RGB_READINGS)):
+        check_fields(self, "scene", {"max_depth": (-1, 1 << 16)})
+        for name, allowed in (("interpolation", INTERPOLATIONS), ("sampling", SAMPLING), ("rgb", RGB_READINGS),
+                              ("projection", ("perspective", "orthographic"))):
             if getattr(self, name) not in allowed:
                 raise ScatterLabError(f"scene.{name} must be one of {', '.join(allowed)}, got {getattr(self, name)!r}")
-        if self.environment_file and not Path(self.environment_file).is_file():
-            raise ScatterLabError(f"environment map {self.environment_file} does not exist")
-        if not (self.environment_radiance > 0 or self.environment_file or self.point_light_intensity > 0):
-            raise ScatterLabError("the scene has no light: give an environment or a point light intensity > 0")
+        if self.light.kind not in ("point", "directional", "none"):
+            raise ScatterLabError(f"the BRDF sphere's light.kind is point, directional or none, got {self.light.kind!r}")
+        for name in ("camera", "light"):
+            if getattr(self, name).distance < MIN_DISTANCE:
+                raise ScatterLabError(f"{name}.distance must be ≥ {MIN_DISTANCE} sphere radii, "
+                                      f"got {getattr(self, name).distance!r}")
+        if not (self.environment.shines or self.light.shines):
+            raise ScatterLabError("the scene has no light: give an environment or a light irradiance > 0")
 
     def material(self) -> dict[str, Any]:
         """The ``merl`` BSDF dictionary of :attr:`material_file`."""
@@ -69,6 +70,29 @@ class BRDFSphereScene:
         return {"type": "merl", "filename": str(self.material_file), "interpolation": self.interpolation,
                 "sampling": self.sampling, "rgb": self.rgb}
 
+    @classmethod
+    def from_json(cls, data: Any, where: str) -> BRDFSphereScene:
+        """The scene from JSON; files with flat camera, light and environment keys (before the shared
+        specs) load as before: ``point_light_intensity`` I at ``light_distance`` d is E = I / d², and an
+        environment file was scaled by ``environment_radiance``."""
+        from scatterlab.render.scenes.description import fields_from_dict, regroup
+
+        if isinstance(data, dict):
+            data = dict(data)
+            if isinstance(data.get("camera"), str):  # the projection, before the camera had its own object
+                data["projection"] = data.pop("camera")
+            legacy_intensity = data.pop("point_light_intensity", None)
+            data = regroup(data, _FLAT_KEYS, where)
+            if legacy_intensity is not None:
+                light = data.setdefault("light", {})
+                distance = light.get("distance", cls.light.distance) if isinstance(light, dict) else 1.0
+                if isinstance(light, dict) and isinstance(legacy_intensity, (int, float)) and distance:
+                    data["light"] = {**light, "irradiance_w_per_m2": float(legacy_intensity) / float(distance) ** 2}
+            environment = data.get("environment")
+            if isinstance(environment, dict) and environment.get("file") and "scale" not in environment:
+                data["environment"] = {"file": environment["file"], "scale": environment.get("radiance") or 1.0}
+        return fields_from_dict(cls, data, where)
+
 
 def scene_dict(description: BRDFSphereScene, width: int, height: int, *, bsdf: dict | None = None) -> dict:
     """The Mitsuba scene dictionary; ``bsdf`` (a Mitsuba BSDF dict) replaces the MERL material."""
@@ -76,30 +100,25 @@ def scene_dict(description: BRDFSphereScene, width: int, height: int, *, bsdf: d
 
     mi = register()
     target = np.zeros(3)
-    eye = orbit(target, description.camera_distance, description.camera_elevation_deg, description.camera_azimuth_deg)
-    to_world = mi.ScalarTransform4f().look_at(origin=eye.tolist(), target=target.tolist(), up=[0, 0, 1])
-    film = {"type": "hdrfilm", "width": int(width), "height": int(height), "pixel_format": "rgb",
-            "rfilter": {"type": "box"}}
-    if description.camera == "orthographic":  # the sphere (radius 1) fills 90 % of the frame's width
-        sensor = {"type": "orthographic", "to_world": to_world @ mi.ScalarTransform4f().scale([1 / 0.9, 1 / 0.9, 1])}
-    else:
-        sensor = {"type": "perspective", "fov": description.fov_deg, "fov_axis": "x", "to_world": to_world}
-    sensor.update(film=film, sampler={"type": "independent", "sample_count": 4})
+    sensor = description.camera.sensor_dict(mi, target, width, height, near_clip=None)
+    if description.projection == "orthographic":  # the sphere (radius 1) fills 90 % of the frame's width
+        sensor = {"type": "orthographic", "film": sensor["film"], "sampler": sensor["sampler"],
+                  "to_world": sensor["to_world"] @ mi.ScalarTransform4f().scale([1 / 0.9, 1 / 0.9, 1])}
     scene: dict[str, Any] = {
         "type": "scene",
         "integrator": {"type": "path", "max_depth": description.max_depth},
         "sensor": sensor,
         "sphere": {"type": "sphere", "bsdf": bsdf if bsdf is not None else description.material()},
     }
-    if description.environment_file:
-        scene["environment"] = environment_map(mi, description.environment_file, description.environment_radiance or 1.0)
-    elif description.environment_radiance > 0:
-        scene["environment"] = {"type": "constant", "radiance": description.environment_radiance}
-    if description.point_light_intensity > 0:
-        position = orbit(target, description.light_distance, description.light_elevation_deg,
-                         description.light_azimuth_deg)
-        scene["light"] = {"type": "point", "position": position.tolist(),
-                          "intensity": description.point_light_intensity}
+    environment = description.environment.emitter_dict(mi)
+    if environment is not None:
+        scene["environment"] = environment
+    light = description.light
+    if light.shines and light.kind == "point":
+        scene["light"] = {"type": "point", "position": light.position(target).tolist(), "intensity": light.intensity()}
+    elif light.shines:
+        scene["light"] = {"type": "directional", "direction": (-light.towards()).tolist(),
+                          "irradiance": light.irradiance_w_per_m2}
     return scene
 
 
@@ -113,6 +132,22 @@ def load_scene(description: BRDFSphereScene, width: int = 256, height: int = 256
         return mi.load_dict(scene_dict(description, width, height, bsdf=bsdf))
     except RuntimeError as exc:
         raise load_error(exc) from None
+
+
+def update(scene: Any, description: BRDFSphereScene) -> None:
+    """Move the loaded scene's camera to the description's (a perspective one: the orthographic
+    framing is part of the structure)."""
+    if description.projection == "perspective":
+        move_orbit_camera(scene, description.camera, np.zeros(3))
+
+
+def _structure(description: BRDFSphereScene) -> BRDFSphereScene:
+    return orbit_structure(description) if description.projection == "perspective" else description
+
+
+KIND = SceneKind("brdf_sphere", BRDFSphereScene, load_scene, update, _structure,
+                 summary="a sphere of one measured (MERL) BRDF under an environment and a point light (paper V)",
+                 options=("bsdf", "variant"))
 
 
 def furnace_reflectance(image: np.ndarray, environment_radiance: float = 1.0) -> np.ndarray:

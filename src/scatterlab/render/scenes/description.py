@@ -3,13 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
-import os
 import typing
-from pathlib import Path
 from typing import Any, TypeVar
 
 from scatterlab.errors import ScatterLabError
-from scatterlab.files import read_json, write_json
 
 T = TypeVar("T")
 
@@ -50,6 +47,20 @@ def fields_from_dict(cls: type[T], data: Any, where: str) -> T:
     return cls(**values)
 
 
+def regroup(data: dict, moves: dict[str, tuple[str, str]], where: str) -> dict:
+    """Move an older file's flat keys into their groups: ``{"camera_distance": 3}`` with
+    ``{"camera_distance": ("camera", "distance")}`` becomes ``{"camera": {"distance": 3}}``."""
+    data = dict(data)
+    for old, (group, key) in moves.items():
+        if old not in data:
+            continue
+        nested = data.setdefault(group, {})
+        if not isinstance(nested, dict) or key in nested:
+            raise ScatterLabError(f"{where}: give {group}.{key} or (the older) {old}, not both")
+        data[group] = {**nested, key: data.pop(old)}
+    return data
+
+
 def _convert(kind: Any, value: Any, where: str) -> Any:
     if dataclasses.is_dataclass(kind):
         return from_dict(kind, value, where)
@@ -58,6 +69,10 @@ def _convert(kind: Any, value: Any, where: str) -> Any:
         if value not in typing.get_args(kind):
             raise ScatterLabError(f"{where} must be one of {', '.join(map(repr, typing.get_args(kind)))}, got {value!r}")
         return value
+    if origin is tuple and typing.get_args(kind)[1:] == (Ellipsis,):
+        if not isinstance(value, list):
+            raise ScatterLabError(f"{where} must be a list")
+        return tuple(_convert(typing.get_args(kind)[0], v, f"{where}[{i}]") for i, v in enumerate(value))
     if origin is tuple:
         if not isinstance(value, list) or len(value) != len(typing.get_args(kind)):
             raise ScatterLabError(f"{where} must be a list of {len(typing.get_args(kind))} numbers")
@@ -81,13 +96,14 @@ def _convert(kind: Any, value: Any, where: str) -> Any:
     raise TypeError(f"unsupported field type {kind!r} at {where}")  # a programming error, not user input
 
 
-def load_json(cls: type[T], path: str | os.PathLike) -> T:
-    """Read a description of type ``cls`` from a JSON file (missing keys keep their defaults)."""
-    source = Path(path)
-    data = read_json(source, "scene file")
-    return from_dict(cls, data, source.name)
-
-
-def save_json(description: Any, path: str | os.PathLike, *, overwrite: bool = False) -> Path:
-    """Write a description as indented JSON, atomically, never replacing a file unasked."""
-    return write_json(path, to_dict(description), overwrite=overwrite)
+def replaced(description: T, name: str, value: Any, *, where: str = "") -> T:
+    """A copy with one field changed; ``camera.azimuth_deg`` names a part's field (validated by its class)."""
+    head, _, rest = name.partition(".")
+    fields = {f.name for f in dataclasses.fields(description)}
+    if head not in fields or (rest and not dataclasses.is_dataclass(getattr(description, head))):
+        parts = sorted(f"{where}{f}.…" if dataclasses.is_dataclass(getattr(description, f)) else f"{where}{f}"
+                       for f in fields)
+        raise ScatterLabError(f"the scene has no field {where + name!r}; choose from {', '.join(parts)}")
+    if rest:
+        value = replaced(getattr(description, head), rest, value, where=f"{where}{head}.")
+    return dataclasses.replace(description, **{head: value})

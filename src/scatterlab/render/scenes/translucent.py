@@ -22,9 +22,8 @@ Two ways to render it (:func:`load_scene`):
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, replace
-from functools import lru_cache
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -35,32 +34,43 @@ from scatterlab.bssrdf.dipoles import MODELS
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
 from scatterlab.geometry import TriangleMesh
-from scatterlab.geometry.solids import CANDLE_WALL, SOLIDS, animated_blob, candle_light_position
+from scatterlab.geometry.solids import CANDLE_WALL, candle_light_position
 from scatterlab.materials.measured import material
-from scatterlab.render.scenes.building import dielectric, environment_map, homogeneous_medium, orbit
+from scatterlab.render.scenes.building import dielectric, homogeneous_medium
+from scatterlab.render.scenes.objects import FLOOR_GAP, SHAPES, object_height, solid, solid_mesh, user_mesh
+from scatterlab.render.scenes.contract import SceneKind, move_orbit_camera, orbit_structure
+from scatterlab.render.scenes.specs import LIGHT_KINDS, EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec
 
-SHAPES = (*SOLIDS, "blob", "mesh")
-LIGHTS = ("directional", "point", "area", "environment")
+#: The main light's kinds (``none``: the environment alone).
+LIGHTS = LIGHT_KINDS
 METHODS = ("reference", "maps", "volume")
 #: The methods a progressive renderer runs on the loaded scene (``maps`` has its own frame loop).
 PROGRESSIVE_METHODS = ("reference", "volume")
 #: Fields that only move the camera: changing them keeps the scattered-radiosity maps.
-CAMERA_FIELDS = ("camera_elevation_deg", "camera_azimuth_deg", "camera_distance", "fov_deg")
+CAMERA_FIELDS = ("camera",)
 #: Fields that only move or deform the object (its animation time).
 MOTION_FIELDS = ("time_s",)
 #: The directional light's stand-in for ``volume`` renders (the sun is 0.27°).
 SUN_ANGULAR_RADIUS_DEG = 1.0
 #: A point light's stand-in for ``volume`` renders: a sphere of this radius (in object sizes).
 POINT_LIGHT_RADIUS = 0.01
-#: The object floats this far (in object sizes) above the floor, so no faces coincide.
-FLOOR_GAP = 1e-3
 #: Outside lights sit this far (in object sizes) from the object's centre.
 LIGHT_DISTANCE = 4.0
+#: The closest a camera may come to the object's centre, in object sizes.
+CAMERA_MIN_DISTANCE = 0.6
+
+#: Keys of files written before the scene had a camera, light and environment of their own.
+_FLAT_KEYS = {"camera_elevation_deg": ("camera", "elevation_deg"), "camera_azimuth_deg": ("camera", "azimuth_deg"),
+              "camera_distance": ("camera", "distance"), "fov_deg": ("camera", "fov_deg"),
+              "light_elevation_deg": ("light", "elevation_deg"), "light_azimuth_deg": ("light", "azimuth_deg"),
+              "irradiance_w_per_m2": ("light", "irradiance_w_per_m2"),
+              "environment_radiance": ("environment", "radiance"), "environment_file": ("environment", "file")}
 
 
 @dataclass(frozen=True)
 class TranslucentScene:
-    """One translucent object, a floor, one light and a camera; lengths in object sizes unless named ``_m``."""
+    """One translucent object, a floor, one light, an environment and a camera; lengths in object sizes
+    unless named ``_m``."""
 
     shape: str = "sphere"
     mesh_file: str = ""
@@ -69,30 +79,19 @@ class TranslucentScene:
     material_scale: float = 1.0
     albedo_scale: float = 1.0
     model: str = "directional"
-    light: str = LIGHTS[0]
+    light: OrbitLightSpec = OrbitLightSpec(distance=LIGHT_DISTANCE)
     light_inside: bool = False
-    light_elevation_deg: float = 45.0
-    light_azimuth_deg: float = 60.0
-    irradiance_w_per_m2: float = 3.0
-    environment_radiance: float = 0.0
-    environment_file: str = ""
+    environment: EnvironmentSpec = EnvironmentSpec()
     floor: bool = True
     floor_albedo: float = 0.5
-    camera_elevation_deg: float = 20.0
-    camera_azimuth_deg: float = 0.0
-    camera_distance: float = 3.2
-    fov_deg: float = 30.0
+    camera: OrbitCameraSpec = OrbitCameraSpec(20.0, 0.0, 3.2, 30.0)
     time_s: float = 0.0
     spin_deg_per_s: float = 0.0
 
     def __post_init__(self) -> None:
         check_fields(self, "scene", {
             "size_m": (1e-4, 100.0, "m"), "material_scale": (1e-6, 1e6), "albedo_scale": (0.0, 1.0),
-            "light_elevation_deg": (-90.0, 90.0),
-            "light_azimuth_deg": (-360.0, 360.0), "irradiance_w_per_m2": (0.0, 1e6), "environment_radiance": (0.0, 1e6),
-            "floor_albedo": (0.0, 1.0), "camera_elevation_deg": (-89.0, 89.0), "camera_azimuth_deg": (-360.0, 360.0),
-            "camera_distance": (0.6, 1000.0), "fov_deg": (1.0, 150.0), "time_s": (0.0, 1e6, "s"),
-            "spin_deg_per_s": (-3600.0, 3600.0),
+            "floor_albedo": (0.0, 1.0), "time_s": (0.0, 1e6, "s"), "spin_deg_per_s": (-3600.0, 3600.0),
         })
         if self.shape not in SHAPES:
             raise ScatterLabError(f"unknown shape {self.shape!r}; choose one of {', '.join(SHAPES)}")
@@ -102,13 +101,15 @@ class TranslucentScene:
             raise ScatterLabError(f"mesh_file must be a .ply or .obj file, got {self.mesh_file!r}")
         if self.model not in MODELS:
             raise ScatterLabError(f"unknown BSSRDF model {self.model!r}; choose one of {', '.join(MODELS)}")
-        if self.light not in LIGHTS:
-            raise ScatterLabError(f"unknown light {self.light!r}; choose one of {', '.join(LIGHTS)}")
-        if self.light_inside and (self.light != "point" or self.shape != "candle"):
+        if self.camera.distance < CAMERA_MIN_DISTANCE:
+            raise ScatterLabError(f"camera.distance must be ≥ {CAMERA_MIN_DISTANCE} object sizes, "
+                                  f"got {self.camera.distance!r}")
+        if self.light_inside and (self.light.kind != "point" or self.shape != "candle"):
             raise ScatterLabError("light_inside puts a point light into the candle holder: it needs "
-                                  "shape 'candle' and light 'point'")
-        if self.light == "environment" and not (self.environment_radiance > 0 or self.environment_file):
-            raise ScatterLabError("an environment light needs environment_radiance > 0 or an environment_file")
+                                  "shape 'candle' and light.kind 'point'")
+        if self.light.kind == "none" and not self.environment.shines:
+            raise ScatterLabError("a scene lit by its environment alone needs environment.radiance > 0 or an "
+                                  "environment.file")
         material(self.material)  # unknown names fail here, with the list of known ones
 
     def medium(self) -> Medium:
@@ -121,6 +122,23 @@ class TranslucentScene:
         sigma_s = np.asarray(medium.sigma_s) * self.albedo_scale
         return Medium(sigma_s, extinction - sigma_s, np.asarray(medium.g), medium.eta)
 
+    @classmethod
+    def from_json(cls, data: Any, where: str) -> TranslucentScene:
+        """The scene from JSON; files with flat camera, light and environment keys (before the
+        shared specs) load as before (an environment file was scaled by ``environment_radiance``)."""
+        from scatterlab.render.scenes.description import fields_from_dict, regroup
+
+        if isinstance(data, dict):
+            data = dict(data)
+            if isinstance(data.get("light"), str):  # the light's kind, before the light had its own object
+                kind = data.pop("light")
+                data["light_kind"] = "none" if kind == "environment" else kind
+            data = regroup(data, {**_FLAT_KEYS, "light_kind": ("light", "kind")}, where)
+            environment = data.get("environment")
+            if isinstance(environment, dict) and environment.get("file") and "scale" not in environment:
+                data["environment"] = {"file": environment["file"], "scale": environment.get("radiance") or 1.0}
+        return fields_from_dict(cls, data, where)
+
 
 #: Built-in scenes: name → changes to the defaults.
 PRESETS: dict[str, dict[str, Any]] = {
@@ -130,11 +148,14 @@ PRESETS: dict[str, dict[str, Any]] = {
     "bunny": {"shape": "bunny", "material": "white grapefruit juice"},
     "ketchup": {"shape": "sphere", "material": "ketchup"},
     "skin": {"shape": "bunny", "material": "skin1"},
-    "slab": {"shape": "slab", "material": "white grapefruit juice", "size_m": 0.5, "camera_elevation_deg": 60.0,
-             "camera_distance": 1.2},
-    "candle": {"shape": "candle", "material": "white grapefruit juice", "light": "point", "light_inside": True,
-               "irradiance_w_per_m2": 8.0, "environment_radiance": 0.02, "camera_elevation_deg": 30.0},
-    "blob": {"shape": "blob", "material": "regular soy milk", "light_elevation_deg": 50.0, "camera_elevation_deg": 25.0},
+    "slab": {"shape": "slab", "material": "white grapefruit juice", "size_m": 0.5,
+             "camera": OrbitCameraSpec(60.0, 0.0, 1.2, 30.0)},
+    "candle": {"shape": "candle", "material": "white grapefruit juice", "light_inside": True,
+               "light": OrbitLightSpec("point", distance=LIGHT_DISTANCE, irradiance_w_per_m2=8.0),
+               "environment": EnvironmentSpec(radiance=0.02), "camera": OrbitCameraSpec(30.0, 0.0, 3.2, 30.0)},
+    "blob": {"shape": "blob", "material": "regular soy milk",
+             "light": OrbitLightSpec(elevation_deg=50.0, distance=LIGHT_DISTANCE),
+             "camera": OrbitCameraSpec(25.0, 0.0, 3.2, 30.0)},
 }
 
 
@@ -151,106 +172,40 @@ def object_shape(mi, description: TranslucentScene, bsdf: Any, interior: Any = N
 
     if description.shape != "mesh":
         return mitsuba_mesh(object_mesh(description), "object", bsdf=bsdf, interior=interior)
-    return _user_mesh(mi, description, bsdf, interior)
+    return user_mesh(mi, description.mesh_file, description.size_m, bsdf, interior, **_pose(description))
 
 
 def object_mesh(description: TranslucentScene) -> TriangleMesh:
     """A built-in solid in metres, in its place at ``time_s`` (the blob deforms, ``spin_deg_per_s`` turns it)."""
     if description.shape == "mesh":
         raise ScatterLabError("object_mesh builds the built-in solids; a user mesh is read by object_shape")
-    mesh = animated_blob(description.time_s) if description.shape == "blob" else _solid(description.shape)
-    return _posed(mesh.vertices * description.size_m, mesh.normals, mesh.faces, description)
+    return solid_mesh(description.shape, description.size_m, time_s=description.time_s, **_pose(description))
 
 
-def _posed(vertices: np.ndarray, normals: np.ndarray, faces: np.ndarray, description: TranslucentScene) -> TriangleMesh:
-    """Turned by spin·time about the vertical axis and lifted by the floor gap (a rigid motion)."""
-    angle = math.radians(description.spin_deg_per_s * description.time_s)
-    c, s = math.cos(angle), math.sin(angle)
-    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    lift = np.array([0.0, 0.0, FLOOR_GAP * description.size_m])
-    return TriangleMesh(vertices @ turn.T + lift, faces, normals @ turn.T)
-
-
-def _user_mesh(mi, description: TranslucentScene, bsdf: Any, interior: Any) -> Any:
-    """A PLY/OBJ file, fitted like the built-in solids (largest side = size, centred, on the floor)."""
-    path = Path(description.mesh_file)
-    if not path.is_file():
-        raise ScatterLabError(f"mesh file {path} does not exist")
-    kind = path.suffix.lower().lstrip(".")
-    entry = {"type": kind, "filename": str(path), "bsdf": bsdf, "id": "object"}
-    if interior is not None:
-        entry["interior"] = interior
-    try:
-        mesh = mi.load_dict(entry)
-    except RuntimeError as exc:
-        raise ScatterLabError(f"cannot read mesh {path}: {str(exc).splitlines()[-1]}") from None
-    params = mi.traverse(mesh)
-    vertices = np.array(params["vertex_positions"], dtype=float).reshape(-1, 3)
-    faces = np.array(params["faces"], dtype=np.int64).reshape(-1, 3)
-    extent = float(np.max(np.ptp(vertices, axis=0))) if len(faces) else 0.0
-    if not math.isfinite(extent) or extent <= 0:
-        raise ScatterLabError(f"mesh {path} has no triangles with any extent")
-    _check_closed(vertices, faces, path)
-    low, high = vertices.min(axis=0), vertices.max(axis=0)
-    # fit in place (a uniform scale and a shift leave the normals as they are)
-    centre = np.array([(low[0] + high[0]) / 2, (low[1] + high[1]) / 2, low[2]])
-    normals = np.array(params["vertex_normals"], dtype=float).reshape(-1, 3)
-    fitted = _posed((vertices - centre) * (description.size_m / extent), normals, faces, description)
-    params["vertex_positions"] = mi.Float(fitted.vertices.astype(np.float32).ravel())
-    if len(normals):
-        params["vertex_normals"] = mi.Float(fitted.normals.astype(np.float32).ravel())
-    params.update()
-    return mesh
-
-
-def _check_closed(vertices: np.ndarray, faces: np.ndarray, path: Path) -> None:
-    """Warn when a user mesh has open edges or faces wound inwards: the BSSRDF (and the volume
-    render) assume a closed object whose normals face outwards."""
-    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    _, counts = np.unique(edges, axis=0, return_counts=True)
-    open_edges = int(np.sum(counts != 2))
-    a, b, c = (vertices[faces[:, k]] for k in range(3))
-    signed_volume = float(np.sum(np.einsum("ij,ij->i", a, np.cross(b, c)))) / 6.0
-    if open_edges:
-        warnings.warn(f"{path.name} is not closed ({open_edges} edges not shared by exactly two faces): "
-                      "light may leak where the surface is open", stacklevel=3)
-    elif signed_volume < 0:
-        warnings.warn(f"{path.name} has its faces wound inwards: flip them, or the object renders black",
-                      stacklevel=3)
-
-
-@lru_cache(maxsize=8)
-def _solid(name: str) -> TriangleMesh:
-    return SOLIDS[name]()
-
-
-def _object_height(description: TranslucentScene) -> float:
-    """The object's height in object sizes (1 for a mesh and the blob; the camera aims at half of it)."""
-    if description.shape in ("mesh", "blob"):
-        return 1.0
-    return float(_solid(description.shape).vertices[:, 2].max())
+def _pose(description: TranslucentScene) -> dict:
+    """Turned by spin·time about the vertical axis and lifted by the floor gap."""
+    return {"turn_deg": description.spin_deg_per_s * description.time_s,
+            "offset_m": (0.0, 0.0, FLOOR_GAP * description.size_m)}
 
 
 def _centre_m(description: TranslucentScene) -> np.ndarray:
-    return np.array([0.0, 0.0, 0.5 * _object_height(description) * description.size_m])
+    return np.array([0.0, 0.0, 0.5 * object_height(description.shape) * description.size_m])
 
 
 def light_geometry(description: TranslucentScene) -> tuple[str, np.ndarray, float] | None:
     """(kind, where, strength) of the main light: ("directional", unit vector towards it, irradiance W/m²)
     or ("point"/"area", position m, intensity W/sr giving the scene's irradiance at the reference
     distance); None without one."""
-    size, centre, E = description.size_m, _centre_m(description), description.irradiance_w_per_m2
-    towards = orbit(np.zeros(3), 1.0, description.light_elevation_deg, description.light_azimuth_deg)
-    if E <= 0 or description.light == "environment":
+    light, size = description.light, description.size_m
+    if not light.shines:
         return None
-    if description.light == "directional":
-        return "directional", towards, E
+    if light.kind == "directional":
+        return "directional", light.towards(), light.irradiance_w_per_m2
     if description.light_inside:
         position = candle_light_position() * size + np.array([0.0, 0.0, FLOOR_GAP * size])
         distance = (0.5 - CANDLE_WALL) * size  # to the inner wall of the holder
-    else:
-        position, distance = centre + LIGHT_DISTANCE * size * towards, LIGHT_DISTANCE * size
-    return description.light, position, E * distance**2
+        return light.kind, position, light.irradiance_w_per_m2 * distance**2
+    return light.kind, light.position(_centre_m(description), size), light.intensity(size)
 
 
 def _light_dicts(mi, description: TranslucentScene, area_lights: bool) -> dict:
@@ -277,15 +232,11 @@ def _light_dicts(mi, description: TranslucentScene, area_lights: bool) -> dict:
             lights["light"] = {"type": "point", "position": position.tolist(), "intensity": intensity}
         else:
             lights["light"] = _point_sphere(mi, position, intensity, size)
-    if description.environment_file:
-        path = Path(description.environment_file)
-        if not path.is_file():
-            raise ScatterLabError(f"environment map {path} does not exist")
-        lights["environment"] = environment_map(mi, str(path), description.environment_radiance or 1.0)
-    elif description.environment_radiance > 0:
-        lights["environment"] = {"type": "constant", "radiance": description.environment_radiance}
+    environment = description.environment.emitter_dict(mi)
+    if environment is not None:
+        lights["environment"] = environment
     if not lights:
-        raise ScatterLabError("the scene has no light: raise irradiance_w_per_m2 or environment_radiance")
+        raise ScatterLabError("the scene has no light: raise light.irradiance_w_per_m2 or give an environment")
     return lights
 
 
@@ -310,7 +261,7 @@ def _point_sphere(mi, position: np.ndarray, intensity: float, size: float) -> An
     from scatterlab.render.shapes import mitsuba_mesh
 
     a = POINT_LIGHT_RADIUS * size
-    unit = _solid("sphere")
+    unit = solid("sphere")
     vertices = (unit.vertices - np.array([0.0, 0.0, 0.5])) * 2 * a + position
     emitter = mi.load_dict({"type": "area", "radiance": intensity / (math.pi * a * a)})
     black = mi.load_dict({"type": "diffuse", "reflectance": 0.0})
@@ -369,15 +320,7 @@ def sensor_dict(description: TranslucentScene, width: int, height: int) -> dict:
     """The scene's pinhole camera with a box-filtered RGB film (Mitsuba dictionary)."""
     from scatterlab.render.backend import mitsuba
 
-    mi = mitsuba()
-    size, centre = description.size_m, _centre_m(description)
-    eye = orbit(centre, description.camera_distance * size, description.camera_elevation_deg,
-                description.camera_azimuth_deg)
-    return {"type": "perspective", "fov": description.fov_deg, "fov_axis": "x", "near_clip": 1e-3 * size,
-            "to_world": mi.ScalarTransform4f().look_at(origin=eye.tolist(), target=centre.tolist(), up=[0, 0, 1]),
-            "film": {"type": "hdrfilm", "width": int(width), "height": int(height), "pixel_format": "rgb",
-                     "rfilter": {"type": "box"}},
-            "sampler": {"type": "independent", "sample_count": 4}}
+    return description.camera.sensor_dict(mitsuba(), _centre_m(description), width, height, unit=description.size_m)
 
 
 def load_scene(description: TranslucentScene, **options: Any) -> Any:
@@ -386,3 +329,19 @@ def load_scene(description: TranslucentScene, **options: Any) -> Any:
 
     mi = mitsuba(options.get("variant"))
     return mi.load_dict(scene_dict(description, **options))
+
+
+def build(description: TranslucentScene, width: int, height: int, **options: Any) -> Any:
+    """The scene contract's builder (:mod:`scatterlab.render.scenes.contract`): :func:`load_scene`."""
+    return load_scene(description, width=width, height=height, **options)
+
+
+def update(scene: Any, description: TranslucentScene) -> None:
+    """Move the loaded scene's camera to the description's (everything else is its structure)."""
+    move_orbit_camera(scene, description.camera, _centre_m(description), description.size_m)
+
+
+KIND = SceneKind("translucent", TranslucentScene, build, update, orbit_structure,
+                 summary="a translucent object of a measured material on a floor (paper III)",
+                 options=("method", "estimator", "max_depth", "surface_samples", "area_lights", "variant"),
+                 presets={name: partial(preset, name) for name in PRESETS})

@@ -44,14 +44,21 @@ class SSSReference(mi.SamplingIntegrator):
 
     .. pluginparameters::
 
-    =================== ======= ==========================================================
-    ``estimator``       string  ``probe`` (default), ``camera`` or ``thesis``
-                                (:data:`scatterlab.render.sss.ESTIMATORS`)
-    ``max_depth``       int     longest path in surface bounces; −1: none (default 16)
-    ``rr_depth``        int     depth at which Russian roulette starts (default 5)
-    ``surface_samples`` int     stored surface samples per pass, thesis estimator (default 64)
-    ``inclusion``       bool    thesis estimator's probabilistic inclusion (default true)
-    =================== ======= ==========================================================
+     * - estimator
+       - |string|
+       - ``probe`` (default), ``camera`` or ``thesis`` (:data:`scatterlab.render.sss.ESTIMATORS`)
+     * - max_depth
+       - |int|
+       - Longest path in surface bounces; −1: none (default 16)
+     * - rr_depth
+       - |int|
+       - Depth at which Russian roulette starts (default 5)
+     * - surface_samples
+       - |int|
+       - Stored surface samples per pass, thesis estimator (default 64)
+     * - inclusion
+       - |bool|
+       - Thesis estimator's probabilistic inclusion (default true)
     """
 
     def __init__(self, props: Any) -> None:

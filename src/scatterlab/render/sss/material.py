@@ -25,20 +25,33 @@ class BSSRDFMaterial(mi.BSDF):
 
     .. pluginparameters::
 
-    ============ ========= ===========================================================
-    ``material`` string    a measured material by name (``scatterlab materials list``:
-                           Jensen 2001, Narasimhan 2006), instead of the four below
-    ``scale``    float     with ``material``: multiplies σs and σa (default 1)
-    ``albedo``   texture   an artist's diffuse albedo (the model's R_d), with ``mfp``
-    ``mfp``      texture   diffuse mean free path 1/σ_tr in metres (Jensen & Buhler 2002;
-                           inverted per texel, :mod:`scatterlab.render.sss.coefficients`)
-    ``sigma_s``  texture   scattering coefficient per metre
-    ``sigma_a``  texture   absorption coefficient per metre
-    ``g``        texture   Henyey–Greenstein asymmetry (default 0)
-    ``eta``      float     relative index of refraction (default 1.3)
-    ``model``    string    ``directional`` (default), ``better``, ``standard`` or ``pbd``
-                           (:data:`scatterlab.bssrdf.dipoles.MODELS`)
-    ============ ========= ===========================================================
+     * - material
+       - |string|
+       - A measured material by name (``scatterlab materials list``: Jensen 2001, Narasimhan 2006), instead of the four below
+     * - scale
+       - |float|
+       - With ``material``: multiplies σs and σa (default 1)
+     * - albedo
+       - |texture|
+       - An artist's diffuse albedo (the model's R_d), with ``mfp``
+     * - mfp
+       - |texture|
+       - Diffuse mean free path 1/σ_tr in metres (Jensen & Buhler 2002; inverted per texel, :mod:`scatterlab.render.sss.coefficients`)
+     * - sigma_s
+       - |texture|
+       - Scattering coefficient per metre
+     * - sigma_a
+       - |texture|
+       - Absorption coefficient per metre
+     * - g
+       - |texture|
+       - Henyey–Greenstein asymmetry (default 0)
+     * - eta
+       - |float|
+       - Relative index of refraction (default 1.3)
+     * - model
+       - |string|
+       - ``directional`` (default), ``better``, ``standard`` or ``pbd`` (:data:`scatterlab.bssrdf.dipoles.MODELS`)
 
     Each "texture" is a float, an ``rgb``, a ``spectrum`` or any Mitsuba texture (``bitmap``…);
     the exit point's texel drives the profile. In spectral variants every value is evaluated at

@@ -32,12 +32,12 @@ class SSSMaps(mi.SamplingIntegrator):
 
     .. pluginparameters::
 
-    ================ ===== =========================================================
-    ``max_depth``    int   Fresnel reflections followed; −1: none (default 4)
-    ``rr_cap_depth`` int   reflections after which each further one is followed with
-                           probability 0.95, its weight compensated, so that every path
-                           ends (default 65536, :mod:`~scatterlab.render.integrators.roulette`)
-    ================ ===== =========================================================
+     * - max_depth
+       - |int|
+       - Fresnel reflections followed; −1: none (default 4)
+     * - rr_cap_depth
+       - |int|
+       - Reflections after which each further one is followed with probability 0.95, its weight compensated, so that every path ends (default 65536, :mod:`~scatterlab.render.integrators.roulette`)
     """
 
     def __init__(self, props: Any) -> None:

@@ -17,7 +17,7 @@ diffusion length (the paper's "pearling", its §5).
 * Point light of intensity I: (r, α) offsets xₒ in its tangent plane to x_j, and the
   stereographic correction (Eq. 13–14) maps x_j to the look-up direction. That map is the
   central projection from the antipode P₀ = 2x_ℓ − xₒ onto the sphere through xₒ around x_ℓ,
-  so its density is known exactly: dω/dA_j = |s − P₀|² cos θ_j / (R² |x_j − P₀|² cos θ_s), and
+  so its density is known exactly: dω/dA_j = ∣s − P₀∣² cos θ_j / (R² ∣x_j − P₀∣² cos θ_s), and
   since E dA = I dω for the first surface the light sees, ``scale`` = I dω/dA_j.
 """
 

@@ -4,7 +4,7 @@ VPL v sits where a ray from far away along a fixed direction d_v towards the obj
 first meets the object — the outermost surface, sampled at a constant set of directions, so a
 deforming object's VPLs move with its surface instead of jumping (the paper reads the same
 points from a cube map around c). Each stands for the surface patch its direction cell covers,
-A_v = (4π/N_vpl) |x_v − c|² / |n_v·d_v| (the paper: A/N_vpl with A the bounding volume's area),
+A_v = (4π/N_vpl) ∣x_v − c∣² / ∣n_v·d_v∣ (the paper: A/N_vpl with A the bounding volume's area),
 and emits radiance F_t(ω) B(x_v)/π (Eq. 16), B from the maps (Algorithm 1). A receiver gathers
 f_r G_b V I_v over the VPLs (Eq. 15) with the geometry term bounded by d² ≥ A_v/π, the patch's
 own radius. With the light inside the object (the candle), only VPLs the light does not reach
@@ -25,7 +25,7 @@ from scatterlab.render.sss_maps.views import rays_from
 
 #: The VPL directions' scrambling seed: fixed, so that every frame uses the same directions.
 VPL_SEED = 20170101
-#: |n_v·d_v| below this is clamped in A_v (a grazing patch would claim unbounded area).
+#: ∣n_v·d_v∣ below this is clamped in A_v (a grazing patch would claim unbounded area).
 MIN_PATCH_COSINE = 0.2
 
 

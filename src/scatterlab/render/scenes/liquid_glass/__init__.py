@@ -21,25 +21,24 @@ the liquid; both are closed and oriented outwards.
 
 One module per job: :mod:`.schema` (the description and its JSON), :mod:`.optics` (the models'
 optics), :mod:`.profile` (the meshes), :mod:`.mitsuba_scene` (the Mitsuba scene), :mod:`.updates`
-(in-place changes), :mod:`.cache` (scenes by structure), :mod:`.mask` (the liquid's pixels). The
+(in-place changes), :mod:`.kind` (the scene contract), :mod:`.mask` (the liquid's pixels). The
 names below are the package's API.
 """
 
-from scatterlab.render.scenes.liquid_glass.cache import LiquidScenes
 from scatterlab.render.scenes.liquid_glass.mask import liquid_mask
-from scatterlab.render.scenes.liquid_glass.mitsuba_scene import (CHECKER_DARK_ALBEDO, LIQUID_INTERFACES, LIQUID_MEDIUM, PIXEL_FILTERS,
+from scatterlab.render.scenes.liquid_glass.mitsuba_scene import (LIQUID_INTERFACES, LIQUID_MEDIUM, PIXEL_FILTERS,
                                                                  camera_transform, load_scene, scene_dict)
 from scatterlab.render.scenes.liquid_glass.optics import SceneOptics, scene_optics
 from scatterlab.render.scenes.liquid_glass.profile import TABLE_GAP_M, glass_geometry
-from scatterlab.render.scenes.liquid_glass.schema import (DEFAULT_LIQUID, CameraSpec, EnvironmentSpec, GlassSpec,
-                                                          LightSpec, LiquidGlassScene, LiquidSpec, StudioSpec)
+from scatterlab.render.scenes.liquid_glass.schema import DEFAULT_LIQUID, CameraSpec, GlassSpec, LightSpec, LiquidGlassScene, LiquidSpec
+from scatterlab.render.scenes.specs import EnvironmentSpec, StudioSpec
+from scatterlab.render.scenes.specs import CHECKER_DARK_ALBEDO
 from scatterlab.render.scenes.liquid_glass.updates import (ETA_TOLERANCE, GLASS_MEDIUM, set_differentiable_medium,
                                                            update_camera, update_glass_absorption, update_liquid)
 
 __all__ = [
     "CHECKER_DARK_ALBEDO", "DEFAULT_LIQUID", "ETA_TOLERANCE", "GLASS_MEDIUM", "LIQUID_INTERFACES", "LIQUID_MEDIUM", "PIXEL_FILTERS",
-    "TABLE_GAP_M", "CameraSpec", "EnvironmentSpec", "GlassSpec", "LightSpec", "LiquidGlassScene", "LiquidScenes",
-    "LiquidSpec", "SceneOptics", "StudioSpec", "camera_transform", "glass_geometry", "liquid_mask", "load_scene",
+    "TABLE_GAP_M", "CameraSpec", "EnvironmentSpec", "GlassSpec", "LightSpec", "LiquidGlassScene", "LiquidSpec", "SceneOptics", "StudioSpec", "camera_transform", "glass_geometry", "liquid_mask", "load_scene",
     "scene_dict", "scene_optics", "set_differentiable_medium", "update_camera", "update_glass_absorption",
     "update_liquid",
 ]

@@ -9,14 +9,10 @@ import numpy as np
 from scatterlab.errors import ScatterLabError
 from scatterlab.optics import SpectralOptics
 from scatterlab.render.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
-from scatterlab.render.scenes.building import dielectric, environment_map, homogeneous_medium, orbit, white_radiance
+from scatterlab.render.scenes.building import dielectric, homogeneous_medium, orbit, white_radiance
 from scatterlab.render.scenes.liquid_glass.optics import SceneOptics, scene_optics
 from scatterlab.render.scenes.liquid_glass.profile import TABLE_GAP_M, glass_geometry
 from scatterlab.render.scenes.liquid_glass.schema import CameraSpec, LiquidGlassScene
-
-#: Albedo of the checkerboard backdrop's dark squares (the light ones have the backdrop albedo).
-CHECKER_DARK_ALBEDO = 0.05
-
 
 def _sensor_dict(camera: CameraSpec, width: int, height: int, pixel_filter: str = "gaussian") -> dict:
     """The perspective camera with its film (Mitsuba dictionary)."""
@@ -67,12 +63,6 @@ def scene_dict(description: LiquidGlassScene, optics: SceneOptics, *, width: int
                                   interior=liquid_medium, offset_m=lift),
     }
     studio, light, camera = description.studio, description.light, description.camera
-    backdrop_texture: dict = {"type": "rgb", "value": [studio.backdrop_albedo] * 3}
-    if studio.backdrop_pattern == "checkerboard":
-        periods = 1.0 / studio.checker_size_m  # the 2 m × 1 m backdrop holds 2/(2c) × 1/(2c) periods
-        backdrop_texture = {"type": "checkerboard", "color0": {"type": "rgb", "value": [studio.backdrop_albedo] * 3},
-                            "color1": {"type": "rgb", "value": [CHECKER_DARK_ALBEDO] * 3},
-                            "to_uv": T().scale([periods, 0.5 * periods, 1.0])}
     centre = np.array([0.0, 0.0, 0.5 * description.glass.height_m])
     light_position = orbit(centre, light.distance_m, light.elevation_deg, light.azimuth_deg)
     lights: dict[str, Any] = {}
@@ -81,20 +71,17 @@ def scene_dict(description: LiquidGlassScene, optics: SceneOptics, *, width: int
                            "to_world": T().look_at(origin=light_position.tolist(), target=centre.tolist(), up=[0, 0, 1])
                            .scale([0.5 * light.width_m, 0.5 * light.height_m, 1.0]),
                            "emitter": {"type": "area", "radiance": white_radiance(light.radiance)}}
-    environment = description.environment
-    if environment.file:
-        lights["environment"] = environment_map(mi, environment.file, environment.scale, environment.rotation_deg)
+    environment = description.environment.emitter_dict(mi)
+    if environment is not None:
+        lights["environment"] = environment
     if not lights:
-        raise ScatterLabError("the scene has no light: give light.radiance > 0 or an environment.file")
+        raise ScatterLabError("the scene has no light: give light.radiance > 0, an environment.file or "
+                              "environment.radiance > 0")
     return {
         "type": "scene",
         "integrator": {"type": integrator, "max_depth": int(max_depth)},
         "sensor": _sensor_dict(camera, width, height, pixel_filter),
-        "table": {"type": "rectangle", "to_world": T().scale([1.0, 1.0, 1.0]),
-                  "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [studio.table_albedo] * 3}}},
-        "backdrop": {"type": "rectangle",
-                     "to_world": T().translate([0.0, studio.backdrop_distance_m, 0.5]).rotate([1, 0, 0], 90).scale([1.0, 0.5, 1.0]),
-                     "bsdf": {"type": "diffuse", "reflectance": backdrop_texture}},
+        **studio.shape_dicts(mi),
         **lights,
         **shapes,
     }

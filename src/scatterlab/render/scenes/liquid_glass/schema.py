@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -14,6 +13,7 @@ import numpy as np
 from scatterlab._validate import check_fields, finite_in_range
 from scatterlab.errors import ScatterLabError
 from scatterlab.materials import get_liquid
+from scatterlab.render.scenes.specs import EnvironmentSpec, StudioSpec
 
 
 @dataclass(frozen=True)
@@ -175,38 +175,6 @@ class CameraSpec:
     @property
     def horizontal_fov_deg(self) -> float:
         return math.degrees(2 * math.atan(self.sensor_width_mm / (2 * self.focal_length_mm)))
-
-
-@dataclass(frozen=True)
-class StudioSpec:
-    """White tabletop and a vertical backdrop behind the glass (plain or a checkerboard)."""
-
-    table_albedo: float = 0.8
-    backdrop_albedo: float = 0.8
-    backdrop_distance_m: float = 0.25
-    backdrop_pattern: Literal["plain", "checkerboard"] = "plain"
-    checker_size_m: float = 0.01
-
-    def __post_init__(self) -> None:
-        check_fields(self, "studio", {
-            "table_albedo": (0.0, 1.0), "backdrop_albedo": (0.0, 1.0), "backdrop_distance_m": (0.05, 10.0, "m"),
-            "checker_size_m": (1e-4, 1.0, "m"),
-        })
-
-
-@dataclass(frozen=True)
-class EnvironmentSpec:
-    """Light from all around: a latitude–longitude EXR (z up; e.g. a mirror probe unwrapped by
-    ``scatterlab capture probe`` with a pose), its radiance scale, and a turn about the vertical."""
-
-    file: str = ""
-    scale: float = 1.0
-    rotation_deg: float = 0.0
-
-    def __post_init__(self) -> None:
-        check_fields(self, "environment", {"scale": (0.0, 1e6), "rotation_deg": (-360.0, 360.0, "°")})
-        if self.file and not Path(self.file).is_file():
-            raise ScatterLabError(f"environment.file {self.file} does not exist")
 
 
 @dataclass(frozen=True)
