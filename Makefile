@@ -12,7 +12,7 @@ PYTHON ?= $(shell for p in python3 python3.13 python3.12 python3.11; do \
 	&& { echo $$p; break; }; done)
 RUN = DRJIT_LIBLLVM_PATH="$$(cat $(LLVM_PATH_FILE))" $(VENV)/bin
 
-.PHONY: demo test setup dist clean
+.PHONY: demo test docs setup dist clean
 
 # The default juice (0.8 g/l, 4 days storage), about two minutes on 2 CPU cores.
 demo: setup
@@ -23,6 +23,12 @@ demo: setup
 test: setup
 	tools/ensure-chromium.sh
 	$(RUN)/python -m pytest
+
+# The API reference from the docstrings, into build/docs (warnings are errors).
+docs: setup
+	rm -rf docs/api/generated
+	$(RUN)/python -m sphinx -q -E -W --keep-going -b html docs/api build/docs
+	@echo "wrote build/docs/index.html"
 
 # A wheel and an sdist in dist/ (pure Python: no compiled parts).
 dist: setup
@@ -40,7 +46,7 @@ $(PY):
 
 $(STAMP): pyproject.toml | $(PY)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[all,test]'
+	$(PY) -m pip install --quiet -e '.[all,test,docs]'
 	touch $@
 
 $(LLVM_PATH_FILE): $(STAMP) tools/ensure-llvm.sh

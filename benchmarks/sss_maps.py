@@ -39,7 +39,7 @@ def _emit(args, record: dict) -> None:
 
 
 def _renderer(description, options, width, height):
-    from scatterlab.render.sss_maps.renderer import MapsRenderer
+    from scatterlab.render.sss.maps.renderer import MapsRenderer
 
     renderer = MapsRenderer(description, options, width=width, height=height)
     renderer.render_pass()  # compiles the kernels
@@ -48,7 +48,7 @@ def _renderer(description, options, width, height):
 
 
 def breakdown(args) -> None:
-    from scatterlab.render.sss_maps.options import MapsOptions
+    from scatterlab.render.sss.maps.options import MapsOptions
 
     frames = 4 if args.quick else 12
     print(f"\nms per frame, {args.width}×{args.height}, default options (K = 16, N = 4, 128² maps, 64 VPLs)",
@@ -77,7 +77,7 @@ def breakdown(args) -> None:
 def scaling(args) -> None:
     import drjit as dr
 
-    from scatterlab.render.sss_maps.options import MapsOptions
+    from scatterlab.render.sss.maps.options import MapsOptions
 
     mi = mitsuba()
     counts = (2, 4, 8, 16, 32) if not args.quick else (2, 8, 32)
@@ -116,8 +116,8 @@ def scaling(args) -> None:
 
 
 def scales(args) -> None:
-    from scatterlab.render.sss_maps.comparison import converged_reference, equal_time
-    from scatterlab.render.sss_maps.options import MapsOptions
+    from scatterlab.render.sss.maps.comparison import converged_reference, equal_time
+    from scatterlab.render.sss.maps.options import MapsOptions
 
     seconds = 3.0 if args.quick else 10.0
     spp = 256 if args.quick else 1024
@@ -138,9 +138,9 @@ def coverage(args) -> None:
     """Per-pixel (uncached) Eq. 9 against maps + look-ups, at growing screen coverage."""
     import drjit as dr
 
-    from scatterlab.render.sss_maps.options import MapsOptions
+    from scatterlab.render.sss.maps.options import MapsOptions
     from scatterlab.render.sss.sampling import seeded_rng
-    from scatterlab.render.sss_maps.radiosity import scattered_radiosity
+    from scatterlab.render.sss.maps.radiosity import scattered_radiosity
 
     mi = mitsuba()
     samples, k = 32, 10

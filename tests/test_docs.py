@@ -54,3 +54,34 @@ def test_the_python_snippets_run(document, snippet_report):
 def test_every_document_and_module_with_examples_is_collected():
     assert {"README.md", "paint.md", "brdf.md"} <= {path.name for path in DOCUMENTS}
     assert "scatterlab.color.wavelengths" in MODULES and "scatterlab.bssrdf" in MODULES
+
+
+def test_every_plugin_documents_its_parameters_in_mitsubas_format():
+    """A plugin's docstring is its manual: a ``pluginparameters`` table of two-level bullets (name, |type|,
+    description), as Mitsuba 3's plugins write theirs."""
+    import re
+
+    from scatterlab.render.plugins import PLUGIN_MODULES
+
+    for module in PLUGIN_MODULES:
+        source = (SOURCE / Path(*module.split("."))).with_suffix(".py").read_text()
+        tables = [part.split("\n\n")[1] for part in source.split(".. pluginparameters::")[1:]]
+        assert len(tables) == 1, module
+        rows = re.findall(r"^\s*\* - (\w+)\n\s*- \|(\w+)\|\n\s*- \S", tables[0], re.M)
+        assert rows and len(rows) == tables[0].count("* - "), (module, tables[0])
+
+
+@pytest.mark.slow
+def test_the_api_reference_builds_without_a_warning(tmp_path):
+    """``make docs``: Sphinx over every public module's docstrings, warnings as errors, with the plugins'
+    tables rendered as tables."""
+    import shutil
+
+    source = tmp_path / "api"
+    shutil.copytree(ROOT / "docs" / "api", source, ignore=shutil.ignore_patterns("generated"))
+    result = subprocess.run([sys.executable, "-m", "sphinx", "-q", "-E", "-W", "--keep-going", "-b", "html",
+                             str(source), str(tmp_path / "html")], capture_output=True, text=True, timeout=600,
+                            env={**os.environ, "PYTHONPATH": str(SOURCE)})
+    assert result.returncode == 0, result.stderr[-4000:]
+    page = (tmp_path / "html" / "generated" / "scatterlab.render.integrators.volpath_mnee.html").read_text()
+    assert "<th" in page and "max_interfaces" in page and "Parameter" in page

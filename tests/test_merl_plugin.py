@@ -10,7 +10,7 @@ from scatterlab import ScatterLabError
 from scatterlab.brdf.analysis import bihemispherical_reflectance
 from scatterlab.brdf.merl import write_merl
 from scatterlab.brdf.synthetic import PRESETS
-from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec
+from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitLightSpec
 from scatterlab.render.scenes.brdf_sphere import BRDFSphereScene, furnace_reflectance, load_scene
 
 pytestmark = pytest.mark.slow

@@ -87,7 +87,7 @@ def test_the_extras_are_declared_once_and_name_their_modules():
     from scatterlab.extras import EXTRAS
 
     declared = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
-    assert set(declared) - {"test", "all"} == set(EXTRAS)
+    assert set(declared) - {"test", "docs", "all"} == set(EXTRAS)  # test, docs: for developers
     assert declared["all"] == [f"scatterlab[{','.join(EXTRAS)}]"]
     for extra, (_, modules) in EXTRAS.items():
         assert sorted(Requirement(r).name for r in declared[extra]) == sorted(modules)

@@ -46,7 +46,7 @@ def test_scene_file_drives_the_render(cli, tmp_path):
     """The image is the library's render of the file's scene (same seed), not of the default one."""
     from scatterlab.render.progressive import ProgressiveRenderer
     from scatterlab.render.scenes.registry import read_scene
-    from scatterlab.render.scenes.liquid_glass import LiquidGlassScene, load_scene
+    from scatterlab.render.scenes.liquid_glass import load_scene
 
     scene = tmp_path / "scene.json"
     scene.write_text(json.dumps({"juice": {"concentration_g_per_l": 2.0}, "camera": {"distance_m": 0.6}}))

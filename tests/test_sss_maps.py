@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from scatterlab.errors import ScatterLabError
-from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec
+from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitLightSpec
 from scatterlab.render.scenes.translucent import load_scene, preset
-from scatterlab.render.sss_maps.directions import halton_directions, square_to_sphere, stratified_square
-from scatterlab.render.sss_maps.options import MapsOptions
+from scatterlab.render.sss.maps.directions import halton_directions, square_to_sphere, stratified_square
+from scatterlab.render.sss.maps.options import MapsOptions
 
 pytestmark = pytest.mark.slow
 
@@ -28,7 +28,7 @@ def _mi():
 
 def _maps(description, options=DIRECT, frames=32, seed=0, width=WIDTH, height=HEIGHT):
     _mi()
-    from scatterlab.render.sss_maps.renderer import MapsRenderer
+    from scatterlab.render.sss.maps.renderer import MapsRenderer
 
     renderer = MapsRenderer(description, options, width=width, height=height, seed=seed)
     for _ in range(frames):
@@ -251,7 +251,7 @@ def test_the_candle_lights_the_floor_through_vpls_and_not_at_zero_albedo():
 
 def test_vpls_are_placed_on_backlit_surfaces_only_for_a_light_inside():
     renderer = _maps(preset("candle"), MapsOptions(vpls=128, bounce_lights=0), frames=1)
-    from scatterlab.render.sss_maps.views import rays_from
+    from scatterlab.render.sss.maps.views import rays_from
 
     light = renderer.main_light.view.position
     points, normals = renderer.vpls.positions_np, renderer.vpls.normals_np
@@ -296,7 +296,7 @@ def test_maps_options_are_checked():
 
 def test_the_maps_refuse_area_lights():
     _mi()
-    from scatterlab.render.sss_maps.renderer import MapsRenderer
+    from scatterlab.render.sss.maps.renderer import MapsRenderer
 
     with pytest.raises(ScatterLabError, match="area"):
         MapsRenderer(preset("marble", light=OrbitLightSpec("area")), DIRECT, width=8, height=6)

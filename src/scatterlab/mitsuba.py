@@ -8,7 +8,7 @@ plugin         kind       what it is (its class docstring is its manual)
 ``volpath_mnee`` integrator volumetric path tracing with next-event estimation through smooth
                           dielectrics (:class:`~scatterlab.render.integrators.volpath_mnee.VolpathMNEE`)
 ``sss_reference`` integrator a diffusion BSSRDF's subsurface light under ``bssrdf`` boundaries
-                          (:class:`~scatterlab.render.sss.integrator.SSSReference`)
+                          (:class:`~scatterlab.render.sss.reference.integrator.SSSReference`)
 ``bssrdf``     BSDF       a translucent object's boundary: a database material or σs, σa, g, η
                           (:class:`~scatterlab.render.sss.material.BSSRDFMaterial`)
 ``merl``       BSDF       a MERL measured BRDF table (:class:`~scatterlab.render.merl.bsdf.MerlBSDF`)

@@ -149,7 +149,7 @@ def _description(args: argparse.Namespace):
 
 
 def _maps_options(args: argparse.Namespace):
-    from scatterlab.render.sss_maps.options import MapsOptions
+    from scatterlab.render.sss.maps.options import MapsOptions
 
     return MapsOptions(maps=args.maps, samples=args.samples, map_resolution=args.map_resolution,
                        light_resolution=args.light_resolution, vpls=args.vpls,
@@ -178,7 +178,7 @@ def run_render(args: argparse.Namespace) -> int:
     renderer = scene = None
     if args.method == "maps":
         mitsuba(args.variant)
-        from scatterlab.render.sss_maps.renderer import MapsRenderer
+        from scatterlab.render.sss.maps.renderer import MapsRenderer
 
         renderer = MapsRenderer(description, options, width=args.width, height=args.height, seed=args.seed)
         how = f"scattered-radiosity maps, {description.model} dipole, {options.maps} maps; 1 spp = 1 frame"
@@ -214,7 +214,7 @@ def run_compare(args: argparse.Namespace) -> int:
     folder = output_folder(args.out, names + ["error_maps.png", "error_reference.png", "summary.json"],
                             args.overwrite)
     mitsuba()
-    from scatterlab.render.sss_maps.comparison import converged_reference, equal_time
+    from scatterlab.render.sss.maps.comparison import converged_reference, equal_time
 
     if args.converged:
         converged = _read_converged(read_exr, args)
@@ -265,7 +265,7 @@ def run_animate(args: argparse.Namespace) -> int:
     names = [f"frame_{i:04d}.png" for i in range(count)]
     folder = output_folder(args.out, names, args.overwrite)
     mitsuba()
-    from scatterlab.render.sss_maps.renderer import MapsRenderer
+    from scatterlab.render.sss.maps.renderer import MapsRenderer
 
     renderer = MapsRenderer(description, options, width=args.width, height=args.height, seed=args.seed)
     renderer.render_pass()  # the first frame compiles the kernels: not timed

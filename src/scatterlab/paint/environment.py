@@ -1,4 +1,4 @@
-"""The paint page's environment: a latitude–longitude map in the z-up world (see :mod:`.ambient`),
+"""The paint page's environment: a latitude–longitude map in the z-up world (see :mod:`~scatterlab.paint.ambient`),
 its order-2 SH projection, and a smaller copy for the page's background and reflections."""
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Choose the Mitsuba variant once per process: CUDA when it works, else LLVM (CPU).
 
 ``SCATTERLAB_VARIANT`` or an explicit ``variant`` argument (the CLI's ``--variant``)
-override the choice; ``SCATTERLAB_LLVM_TARGET`` (:mod:`.llvm_target`) the CPU kernels' vector width. Import Mitsuba through :func:`mitsuba` so the choice is made
+override the choice; ``SCATTERLAB_LLVM_TARGET`` (:mod:`~scatterlab.render.llvm_target`) the CPU kernels' vector width. Import Mitsuba through :func:`mitsuba` so the choice is made
 before any scene is built.
 """
 

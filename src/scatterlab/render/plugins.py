@@ -8,8 +8,8 @@ Plain Mitsuba users call :func:`register_current` (``import scatterlab.mitsuba``
 variant they set themselves.
 
 * ``volpath_mnee`` (integrator): :class:`~scatterlab.render.integrators.volpath_mnee.VolpathMNEE`
-* ``sss_reference`` (integrator): :class:`~scatterlab.render.sss.integrator.SSSReference`
-* ``sss_maps`` (integrator): :class:`~scatterlab.render.sss_maps.integrator.SSSMaps`
+* ``sss_reference`` (integrator): :class:`~scatterlab.render.sss.reference.integrator.SSSReference`
+* ``sss_maps`` (integrator): :class:`~scatterlab.render.sss.maps.integrator.SSSMaps`
 * ``bssrdf`` (BSDF): :class:`~scatterlab.render.sss.material.BSSRDFMaterial`
 * ``merl`` (BSDF): :class:`~scatterlab.render.merl.bsdf.MerlBSDF`
 """
@@ -59,8 +59,8 @@ def register_current() -> ModuleType:
 #: The modules whose classes derive from Mitsuba's plugin bases, in import order (the material before
 #: the integrator that imports it).
 PLUGIN_MODULES = ("scatterlab.render.integrators.volpath_mnee", "scatterlab.render.merl.bsdf",
-                  "scatterlab.render.sss.material", "scatterlab.render.sss.integrator",
-                  "scatterlab.render.sss_maps.integrator")
+                  "scatterlab.render.sss.material", "scatterlab.render.sss.reference.integrator",
+                  "scatterlab.render.sss.maps.integrator")
 _classes_variant: list[str] = []  # the variant the plugin classes were last defined under
 
 

@@ -149,7 +149,7 @@ def analyse(masks: np.ndarray, d_target: float, d_tolerance: float, rng: np.rand
     """Add or remove unoccluded samples per pixel to bring the local density within bounds.
 
     ΔN (Eq. 1) in numpy, then one Dr.Jit kernel, a thread per pixel that needs a change, which
-    adds or removes one sample per pass (|ΔN| passes): it picks the fullest stratum
+    adds or removes one sample per pass (∣ΔN∣ passes): it picks the fullest stratum
     to remove from or the emptiest to add to, and a sub-pixel in it, ties broken at random by the
     thread's PCG32 stream (seeded from ``rng``). The bits that changed are the removals and
     additions. ``jitter`` (< 0.5, in sub-pixels) is the random offset of a new sample from the

@@ -1,6 +1,6 @@
 """The viewer's translucent-object mode: scattered-radiosity maps with a material picker and a movable light.
 
-The worker renders with :class:`~scatterlab.render.sss_maps.renderer.MapsRenderer`. Orbiting the
+The worker renders with :class:`~scatterlab.render.sss.maps.renderer.MapsRenderer`. Orbiting the
 camera keeps the maps (view independence, paper III §3.2): the image stays converged and goes on
 refining; moving the light or picking a material restarts them at interactive rates.
 """
@@ -59,7 +59,7 @@ def run(commands, frames, scene: dict, width: int, height: int, variant: str | N
 
     try:
         mitsuba(variant)
-        from scatterlab.render.sss_maps.renderer import MapsRenderer
+        from scatterlab.render.sss.maps.renderer import MapsRenderer
 
         base = from_dict(TranslucentScene, scene)
         state = TranslucentViewState.from_scene(base)

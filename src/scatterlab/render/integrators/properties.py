@@ -3,7 +3,7 @@
 ``max_depth`` follows Mitsuba's convention: the longest path in segments, −1 for no limit
 (Russian roulette alone ends paths). ``rr_depth`` is the depth at which roulette starts.
 ``rr_cap_depth`` is the number of segments after which roulette's survival is capped below 1,
-so that every path ends even where nothing absorbs (:mod:`.roulette`). The defaults differ by
+so that every path ends even where nothing absorbs (:mod:`~scatterlab.render.integrators.roulette`). The defaults differ by
 plugin because their paths differ: ``volpath_mnee`` walks inside dense media (256, enough for
 juice; the glass scene passes −1 for milk), ``sss_reference`` ends a walk at the translucent
 boundary with the BSSRDF (16 surface bounces; its roulette survives with at most 0.95 from
@@ -18,7 +18,7 @@ from scatterlab.errors import ScatterLabError
 
 #: What −1 (no limit) becomes inside the kernels' depth comparisons.
 NO_LIMIT = 2**31 - 1
-#: Default ``rr_cap_depth``: segments after which roulette's survival is capped (:mod:`.roulette`).
+#: Default ``rr_cap_depth``: segments after which roulette's survival is capped (:mod:`~scatterlab.render.integrators.roulette`).
 CAP_DEPTH = 1 << 16
 
 

@@ -13,7 +13,7 @@ survived with, as in any roulette, so the estimator's expectation is unchanged (
 1990; pbrt-v4 §2.2.4). The chance that a path runs more than ``cap_depth + k`` segments is at
 most ``CAP_SURVIVAL**k``: among 10⁹ paths, none runs 850 segments past the cap except with
 probability 10⁻¹⁰. Only paths that would naturally be longer than the cap pay in variance; the
-default cap (:data:`.properties.CAP_DEPTH`, 2¹⁶ segments) is 12 times the mean number of events
+default cap (:data:`~scatterlab.render.integrators.properties.CAP_DEPTH`, 2¹⁶ segments) is 12 times the mean number of events
 before absorption in whole milk's clearest band (σs/σa ≈ 5 200), the longest walks of any
 built-in liquid.
 """

@@ -1,5 +1,5 @@
-"""The ``merl`` BSDF plugin: MERL tables on Dr.Jit textures (:mod:`.lookup`), importance sampled by a
-tabulated half-vector distribution (:mod:`.sampling`), as a Mitsuba BSDF (:mod:`.bsdf`)."""
+"""The ``merl`` BSDF plugin: MERL tables on Dr.Jit textures (:mod:`~scatterlab.render.merl.lookup`), importance sampled by a
+tabulated half-vector distribution (:mod:`~scatterlab.render.merl.sampling`), as a Mitsuba BSDF (:mod:`~scatterlab.render.merl.bsdf`)."""
 
 #: The plugin's name in Mitsuba scenes (``<bsdf type="merl">``).
 PLUGIN = "merl"

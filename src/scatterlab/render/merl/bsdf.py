@@ -18,7 +18,7 @@ from scatterlab.render.spectra import spectrum_from_rgb
 class MerlBSDF(mi.BSDF):
     """A MERL table (Matusik et al. 2003) as a one-sided reflecting material; wrap it in ``twosided``
     for both sides. Vectorised on Dr.Jit (a texture look-up per evaluation, no Python per ray), in
-    every ScatterLab variant; importance sampled over the half vector (:mod:`.sampling`).
+    every ScatterLab variant; importance sampled over the half vector (:mod:`~scatterlab.render.merl.sampling`).
 
     .. pluginparameters::
 

@@ -11,7 +11,7 @@ Two ways to render it (:func:`load_scene`):
 * ``reference`` — the object's boundary carries a diffusion BSSRDF (``bssrdf`` BSDF) and the
   ``sss_reference`` integrator estimates the subsurface light (:mod:`scatterlab.render.sss`);
 * ``maps`` — the same boundary, with the ``sss_maps`` composition of the scattered-radiosity
-  maps technique (:mod:`scatterlab.render.sss_maps`; render it with its ``MapsRenderer``);
+  maps technique (:mod:`scatterlab.render.sss.maps`; render it with its ``MapsRenderer``);
 * ``volume`` — the object is a homogeneous medium inside a smooth dielectric, rendered by the
   volumetric path tracer ``volpath_mnee``: the physical ground truth every diffusion model
   approximates. Its next-event estimation through the boundary needs area emitters, so a

@@ -1,11 +1,18 @@
-"""Translucent objects rendered with a diffusion BSSRDF: Mitsuba plugins and estimators.
+"""Rendering subsurface scattering: the home of the thesis' translucent-object renderers.
 
-``material`` — the ``bssrdf`` BSDF (smooth Fresnel boundary carrying the medium and model);
-``sampling`` — radial sampling per colour band and direct light at the point of incidence;
-``estimators`` — the thesis', camera-space (Mertens et al.) and probe-ray estimators;
-``integrator`` — the ``sss_reference`` path tracer. The modules import Mitsuba at import time:
-import them after the variant is chosen (:func:`scatterlab.render.backend.mitsuba`); this
-package module itself does not.
+The models themselves are numpy, in :mod:`scatterlab.bssrdf` (the dipoles, their profiles and the
+Monte Carlo reference of note VII), so that they run without Mitsuba. Here, on the Mitsuba floor:
+
+* the BSSRDF as a Mitsuba material — ``material`` (the ``bssrdf`` BSDF: a smooth Fresnel boundary
+  carrying the medium and the model), ``coefficients`` (its medium per lane: constants, textures,
+  spectra), ``model`` (the models on Dr.Jit arrays), ``sampling`` (radial sampling per colour band,
+  direct light at the point of incidence);
+* :mod:`~scatterlab.render.sss.reference` — the reference renderer (appendix VII): the thesis',
+  camera-space (Mertens et al.) and probe-ray estimators, and the ``sss_reference`` path tracer;
+* :mod:`~scatterlab.render.sss.maps` — paper III's interactive scattered-radiosity maps.
+
+The submodules import Mitsuba at import time: import them after the variant is chosen
+(:func:`scatterlab.render.backend.mitsuba`); this package module itself does not.
 """
 from __future__ import annotations
 
@@ -15,7 +22,7 @@ from scatterlab.errors import ScatterLabError
 
 MATERIAL_PLUGIN = "bssrdf"
 INTEGRATOR_PLUGIN = "sss_reference"
-#: The BSSRDF estimators (:mod:`.estimators`), the default first: the registry the CLI's choices and help come from.
+#: The BSSRDF estimators (:mod:`~scatterlab.render.sss.reference.estimators`), the default first: the registry the CLI's choices and help come from.
 ESTIMATOR_DESCRIPTIONS = {
     "probe": "probe rays per colour band along three axes with MIS (default, fastest to converge)",
     "camera": "camera-space sampling (Mertens et al. 2003; misses points the viewer cannot see)",

@@ -1,6 +1,6 @@
 """Where a translucent object's medium comes from at a point: constants, textures, or spectra.
 
-The ``bssrdf`` material (:mod:`.material`) holds one :class:`MediumField`. In an RGB variant with
+The ``bssrdf`` material (:mod:`~scatterlab.render.sss.material`) holds one :class:`MediumField`. In an RGB variant with
 constant values the field is constant and the model's parameters are computed once (the fast
 path). Otherwise :meth:`MediumField.at` gives the medium of every lane at an interaction as
 :class:`Lanes` — σs, σa, g as ``mi.Spectrum``, i.e. per RGB channel or, in a spectral variant,

@@ -1,6 +1,6 @@
 """Shared sampling for the BSSRDF estimators: radii per colour band, tangent frames, direct light.
 
-All three estimators (:mod:`.estimators`) estimate the same integral
+All three estimators (:mod:`~scatterlab.render.sss.reference.estimators`) estimate the same integral
 
     L_r(xₒ, ωₒ) = ∫_A ∫_Ω S_d(xᵢ, ωᵢ; xₒ) F_t(ωᵢ) L_i(xᵢ, ωᵢ) (nᵢ·ωᵢ) dωᵢ dA(xᵢ)
 

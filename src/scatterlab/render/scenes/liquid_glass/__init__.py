@@ -19,9 +19,9 @@ share their boundary curves (no coincident surfaces):
 ``glass_air + glass_liquid`` bound the glass and ``glass_liquid (flipped) + liquid_air`` bound
 the liquid; both are closed and oriented outwards.
 
-One module per job: :mod:`.schema` (the description and its JSON), :mod:`.optics` (the models'
-optics), :mod:`.profile` (the meshes), :mod:`.mitsuba_scene` (the Mitsuba scene), :mod:`.updates`
-(in-place changes), :mod:`.kind` (the scene contract), :mod:`.mask` (the liquid's pixels). The
+One module per job: :mod:`~scatterlab.render.scenes.liquid_glass.schema` (the description and its JSON), :mod:`~scatterlab.render.scenes.liquid_glass.optics` (the models'
+optics), :mod:`~scatterlab.render.scenes.liquid_glass.profile` (the meshes), :mod:`~scatterlab.render.scenes.liquid_glass.mitsuba_scene` (the Mitsuba scene), :mod:`~scatterlab.render.scenes.liquid_glass.updates`
+(in-place changes), :mod:`~scatterlab.render.scenes.liquid_glass.kind` (the scene contract), :mod:`~scatterlab.render.scenes.liquid_glass.mask` (the liquid's pixels). The
 names below are the package's API.
 """
 

@@ -1,6 +1,6 @@
 """Light G-buffers (step 1 of paper III, Fig. 3): where each light enters the translucent object.
 
-A light buffer answers one question for the radiosity estimator (:mod:`.radiosity`): given an
+A light buffer answers one question for the radiosity estimator (:mod:`~scatterlab.render.sss.maps.radiosity`): given an
 exit point xₒ and a radial sample (r, α) of the planar density p(r, α), which point of
 incidence xᵢ does it select, and with which factor ``scale`` the sample's contribution is
 π S_d F_t(ωᵢ) · scale / p(r, α).
@@ -30,8 +30,8 @@ import mitsuba as mi
 import numpy as np
 
 from scatterlab.render.sss.sampling import fresnel_transmittance, seeded_rng
-from scatterlab.render.sss_maps.directions import square_to_sphere, stratified_square
-from scatterlab.render.sss_maps.views import Capture, CubeView, OrthographicView, capture, opaque
+from scatterlab.render.sss.maps.directions import square_to_sphere, stratified_square
+from scatterlab.render.sss.maps.views import Capture, CubeView, OrthographicView, capture, opaque
 
 
 class DirectionalLightBuffer:

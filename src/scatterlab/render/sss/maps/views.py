@@ -14,7 +14,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from scatterlab.render.sss_maps.directions import tangent_basis
+from scatterlab.render.sss.maps.directions import tangent_basis
 
 
 def opaque(cls: Any, values: Any) -> Any:

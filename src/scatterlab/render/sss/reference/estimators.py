@@ -1,6 +1,6 @@
 """Three Monte Carlo estimators of the light a BSSRDF carries to an exit point xₒ.
 
-They estimate the same integral (:mod:`.sampling`) and differ in how they choose the point
+They estimate the same integral (:mod:`~scatterlab.render.sss.sampling`) and differ in how they choose the point
 of incidence xᵢ:
 
 * ``thesis`` — the thesis' unbiased reference (note "Unbiased BSSRDF rendering", Eq. 1):

@@ -1,8 +1,8 @@
 """``sss_reference``: a progressive path tracer for translucent objects with a BSSRDF boundary.
 
-At a translucent object (a shape with the ``bssrdf`` BSDF, :mod:`.material`) the path chooses
+At a translucent object (a shape with the ``bssrdf`` BSDF, :mod:`~scatterlab.render.sss.material`) the path chooses
 reflection with the Fresnel reflectance F(ωₒ) as probability (the thesis' reference note) and
-continues specularly; otherwise the estimator (:mod:`.estimators`) picks points of incidence
+continues specularly; otherwise the estimator (:mod:`~scatterlab.render.sss.reference.estimators`) picks points of incidence
 xᵢ, adds the light samples' share of L_r(xₒ, ωₒ), and the path continues from one xᵢ in a
 cosine-distributed direction weighted by S_d F_t π / pdf(xᵢ), so light that reaches xᵢ after
 bounces (off the floor, say) enters the object too — the transmitted F_t(ωₒ) is the
@@ -25,7 +25,7 @@ import mitsuba as mi
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.integrators.properties import path_depths
 from scatterlab.render.sss import ESTIMATORS, INTEGRATOR_PLUGIN
-from scatterlab.render.sss.estimators import DEFAULT_SURFACE_SAMPLES, make_estimator
+from scatterlab.render.sss.reference.estimators import DEFAULT_SURFACE_SAMPLES, make_estimator
 from scatterlab.render.sss.material import BSSRDFMaterial
 from scatterlab.render.sss.sampling import power_heuristic
 

@@ -15,8 +15,8 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from scatterlab.render.sss_maps.radiosity import RadiosityMaps
-from scatterlab.render.sss_maps.views import opaque
+from scatterlab.render.sss.maps.radiosity import RadiosityMaps
+from scatterlab.render.sss.maps.views import opaque
 
 
 class MapLookup:

@@ -20,8 +20,8 @@ import mitsuba as mi
 import numpy as np
 
 from scatterlab.render.sss.sampling import fresnel_transmittance
-from scatterlab.render.sss_maps.directions import halton_directions
-from scatterlab.render.sss_maps.views import rays_from
+from scatterlab.render.sss.maps.directions import halton_directions
+from scatterlab.render.sss.maps.views import rays_from
 
 #: The VPL directions' scrambling seed: fixed, so that every frame uses the same directions.
 VPL_SEED = 20170101
@@ -66,7 +66,7 @@ class VirtualPointLights:
 
 
 class VPLGather:
-    """Eq. 15 at receiving points, for two sets of VPL powers at once (as :class:`.lookup.MapLookup`)."""
+    """Eq. 15 at receiving points, for two sets of VPL powers at once (as :class:`~scatterlab.render.sss.maps.lookup.MapLookup`)."""
 
     def __init__(self, vpls: VirtualPointLights, eta: float, shadows: bool, scale_m: float) -> None:
         self.vpls = vpls

@@ -15,8 +15,8 @@ from scatterlab.compare import metrics
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.progressive import ProgressiveRenderer, RenderResult
 from scatterlab.render.scenes.translucent import TranslucentScene, load_scene
-from scatterlab.render.sss_maps.options import MapsOptions
-from scatterlab.render.sss_maps.renderer import MapsRenderer
+from scatterlab.render.sss.maps.options import MapsOptions
+from scatterlab.render.sss.maps.renderer import MapsRenderer
 
 #: Samples per pixel of the converged reference unless told otherwise.
 CONVERGED_SPP = 1024

@@ -28,16 +28,16 @@ from scatterlab.errors import ScatterLabError
 from scatterlab.render.progressive import ProgressiveRenderer
 from scatterlab.render.scenes.translucent import (CAMERA_FIELDS, MOTION_FIELDS, TranslucentScene, light_geometry,
                                                   load_scene, object_mesh, sensor_dict)
-from scatterlab.render.sss.integrator import translucent_shapes
+from scatterlab.render.sss.reference.integrator import translucent_shapes
 from scatterlab.render.sss.model import ModelEvaluator
 from scatterlab.render.sss.sampling import RadiusSampler, sampling_sigma
-from scatterlab.render.sss_maps.directions import halton_directions
-from scatterlab.render.sss_maps.lights import (PointLightBuffer, bounce_lights, directional_light,
+from scatterlab.render.sss.maps.directions import halton_directions
+from scatterlab.render.sss.maps.lights import (PointLightBuffer, bounce_lights, directional_light,
                                                   environment_lights, has_cavities)
-from scatterlab.render.sss_maps.lookup import MapLookup
-from scatterlab.render.sss_maps.options import MapsOptions
-from scatterlab.render.sss_maps.radiosity import RadiosityMaps
-from scatterlab.render.sss_maps.vpl import VirtualPointLights, VPLGather
+from scatterlab.render.sss.maps.lookup import MapLookup
+from scatterlab.render.sss.maps.options import MapsOptions
+from scatterlab.render.sss.maps.radiosity import RadiosityMaps
+from scatterlab.render.sss.maps.vpl import VirtualPointLights, VPLGather
 
 #: The per-frame steps timed by :attr:`MapsRenderer.seconds`, in order.
 STEPS = ("geometry", "light_gbuffers", "maps", "vpls", "composition")

@@ -1,14 +1,14 @@
 """``sss_maps``: the composition pass of the scattered-radiosity maps (step 3 of paper III, Fig. 3).
 
 Per camera ray: at the translucent object L_o = F_t(ωₒ) B(xₒ)/π (Eq. 5) with B from the maps
-(Algorithm 1, :mod:`.lookup`), plus the Fresnel-reflected ray (followed up to ``max_depth``
+(Algorithm 1, :mod:`~scatterlab.render.sss.maps.lookup`), plus the Fresnel-reflected ray (followed up to ``max_depth``
 reflections, so the environment and the floor show in the boundary); at any other surface the
 direct light of the scene's emitters (one light sample) and the emergent light of the VPLs
-(Eq. 15, :mod:`.vpl`). Nothing else: like the paper, no interreflections.
+(Eq. 15, :mod:`~scatterlab.render.sss.maps.vpl`). Nothing else: like the paper, no interreflections.
 
 The light that comes through the object is linear in the radiosity texture, so the integrator
 returns it separately for two textures (AOVs ``first.*`` and ``second.*``) and everything else as
-its image: :class:`~.renderer.MapsRenderer` weights a frame's own estimate against the cached
+its image: :class:`~scatterlab.render.sss.maps.renderer.MapsRenderer` weights a frame's own estimate against the cached
 maps so that a fixed camera averages every frame's samples uniformly.
 """
 
@@ -28,7 +28,7 @@ AOVS = ["first.R", "first.G", "first.B", "second.R", "second.G", "second.B"]
 
 class SSSMaps(mi.SamplingIntegrator):
     """Composition with cached scattered radiosity (paper III, Algorithm 1); :meth:`attach` gives it
-    the maps and VPLs to read, so it runs inside :class:`~scatterlab.render.sss_maps.renderer.MapsRenderer`.
+    the maps and VPLs to read, so it runs inside :class:`~scatterlab.render.sss.maps.renderer.MapsRenderer`.
 
     .. pluginparameters::
 
@@ -47,7 +47,7 @@ class SSSMaps(mi.SamplingIntegrator):
         self.eta = 1.0
 
     def attach(self, shape: Any, eta: float, lookup: Any, vpls: Any) -> None:
-        """The translucent shape, its relative index, a bound :class:`.lookup.MapLookup` and :class:`.vpl.VPLGather`."""
+        """The translucent shape, its relative index, a bound :class:`~scatterlab.render.sss.maps.lookup.MapLookup` and :class:`~scatterlab.render.sss.maps.vpl.VPLGather`."""
         self.shape, self.eta, self.lookup, self.vpls = shape, float(eta), lookup, vpls
 
     def aov_names(self) -> list[str]:
@@ -56,7 +56,7 @@ class SSSMaps(mi.SamplingIntegrator):
     def render(self, scene: Any, sensor: Any = 0, seed: Any = 0, spp: int = 0, develop: bool = True,
                evaluate: bool = True) -> Any:
         if self.lookup is None:
-            raise ScatterLabError("sss_maps renders through scatterlab.render.sss_maps.MapsRenderer, which "
+            raise ScatterLabError("sss_maps renders through scatterlab.render.sss.maps.MapsRenderer, which "
                                   "computes the radiosity maps first")
         if isinstance(sensor, int):  # resolve here: the C++ overload would call this override again
             sensor = scene.sensors()[sensor]

@@ -3,7 +3,7 @@
 B(xₒ) = π ∫_A ∫ S_d(xᵢ, ωᵢ; xₒ) L_i F_t(ωᵢ) cos θᵢ dωᵢ dAᵢ (paper III, Eq. 4) is estimated per
 texel with N samples per colour band from p_c(r, α) = σtr,c e^{−σtr,c r}/(2π) (Eq. 11–12;
 truncated to the object's diameter, :class:`~scatterlab.render.sss.sampling.RadiusSampler`),
-each looked up in every light's G-buffer (Eq. 9, :mod:`.lights`). The paper uses a band's
+each looked up in every light's G-buffer (Eq. 9, :mod:`~scatterlab.render.sss.maps.lights`). The paper uses a band's
 samples for that band only; here every sample counts for all three bands, weighted by the
 balance heuristic (Veach 1997) — the same 3N samples, never worse, and still no colour shift,
 because each band keeps its own N samples near its own scale.
@@ -22,7 +22,7 @@ import numpy as np
 
 from scatterlab.render.sss.model import Profile
 from scatterlab.render.sss.sampling import RadiusSampler, fresnel_transmittance, seeded_rng
-from scatterlab.render.sss_maps.views import OrthographicView, capture, rays_from
+from scatterlab.render.sss.maps.views import OrthographicView, capture, rays_from
 
 
 def scattered_radiosity(xo: Any, no: Any, lights: list, model: Profile, radius: RadiusSampler,

@@ -12,7 +12,7 @@ _COUNTS = ("maps", "samples", "map_resolution", "light_resolution", "vpls", "env
 
 @dataclass(frozen=True)
 class MapsOptions:
-    """Parameters of :class:`~scatterlab.render.sss_maps.renderer.MapsRenderer`.
+    """Parameters of :class:`~scatterlab.render.sss.maps.renderer.MapsRenderer`.
 
     ``maps``: K map directions; ``samples``: N, samples per colour band per texel per frame;
     ``map_resolution``/``light_resolution``: texels per side of a radiosity map and of a light's
