@@ -11,9 +11,9 @@ from scatterlab import ScatterLabError
 from scatterlab.capture.calibration import (PATCHES, calibrate, delta_e00, load_calibration, load_patches, reference_xyz,
                                        sample_patches)
 from scatterlab.capture.hdr import Exposure, merge_exposures
-from scatterlab.capture.placement import View, fit_rigid, triangulate
-from scatterlab.capture.probe import (MirrorBall, PinholeCamera, conductor_reflectance, fit_circle, map_directions,
-                                      metal_index, solid_angles)
+from scatterlab.capture.placement import fit_rigid, triangulate
+from scatterlab.capture.probe import (MirrorBall, conductor_reflectance, fit_circle, map_directions, metal_index, solid_angles)
+from scatterlab.geometry.camera import PinholeCamera
 from scatterlab.capture.synthetic import SyntheticCamera, chart_reflectances, mixtures, xyz_d50
 
 # --- HDR -------------------------------------------------------------------------------------------
@@ -180,7 +180,7 @@ def _views():
         x = np.cross(z, [0, 0, 1.0])
         x /= np.linalg.norm(x)
         R = np.stack([x, np.cross(z, x), z])
-        return View(K, R, -R @ eye)
+        return PinholeCamera.from_opencv(K, R, -R @ eye)
 
     return [look(np.array(e)) for e in ([0.8, -1.0, 0.5], [-0.9, -0.9, 0.6], [0.1, -1.2, 1.0])]
 

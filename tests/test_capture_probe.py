@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from scatterlab.capture.probe import (MirrorBall, PinholeCamera, level_camera, map_directions, merge_views,
-                                      metal_index, solid_angles, unwrap)
+from scatterlab.capture.probe import (MirrorBall, level_camera, map_directions, merge_views, metal_index, solid_angles, unwrap)
+from scatterlab.geometry.camera import PinholeCamera
 
 pytestmark = pytest.mark.slow
 
@@ -78,7 +78,7 @@ def test_a_close_chrome_ball_unwraps_to_its_environment(environment):
     distance = 6 * RADIUS  # close range: the view direction varies by ±10° over the ball
     camera_to_map = np.diag([-1.0, -1.0, 1.0, 1.0])  # the map frame of an unposed probe (see probe.py)
     photo = _render(path, (0, 0, 0), (0, 0, 1), (0, -1, 0), (0, 0, distance), camera_to_map)
-    camera = PinholeCamera(FOCAL, ((SIZE - 1) / 2, (SIZE - 1) / 2), SIZE, SIZE)  # pixel centres at integers
+    camera = PinholeCamera(FOCAL, (SIZE / 2, SIZE / 2), SIZE, SIZE)  # a centred principal point (pixel centres at +½, as Mitsuba's film)
     radius_px = FOCAL * RADIUS / np.sqrt(distance**2 - RADIUS**2)
     ball = MirrorBall.from_image(camera, camera.principal_px, radius_px, distance, RADIUS)
     results = {model: _errors(unwrap(photo, camera, ball, width=MAP_WIDTH, model=model), env)
@@ -96,7 +96,7 @@ def test_two_posed_views_merge_in_world_space(environment):
     world_to_map = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])  # ScatterLab's z-up world (probe.py)
     env_to_world = np.eye(4)
     env_to_world[:3, :3] = world_to_map.T
-    camera = PinholeCamera(FOCAL, ((SIZE - 1) / 2, (SIZE - 1) / 2), SIZE, SIZE)  # pixel centres at integers
+    camera = PinholeCamera(FOCAL, (SIZE / 2, SIZE / 2), SIZE, SIZE)  # a centred principal point (pixel centres at +½, as Mitsuba's film)
     radius_px = FOCAL * RADIUS / np.sqrt(distance**2 - RADIUS**2)
     views = []
     for eye, forward in (((0, -distance, 0), (0, 1, 0)), ((distance, 0, 0), (-1, 0, 0))):

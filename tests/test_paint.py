@@ -244,7 +244,7 @@ def test_the_ground_truth_reads_each_hit_material_from_the_label_texture():
     # a furnace: Lambertian tables under a constant radiance 1 reflect exactly ρ; the square seen from above
     # (x right, y up) must show its label texture's lower-left quadrant (u, v < ½) and one painted dab
     from scatterlab.color.display import working_to_srgb
-    from scatterlab.paint.ground_truth import SceneFiles, View, scene_dict
+    from scatterlab.paint.ground_truth import SceneFiles, PageView, scene_dict
     from scatterlab.render.plugins import register
 
     mi = register()
@@ -254,7 +254,7 @@ def test_the_ground_truth_reads_each_hit_material_from_the_label_texture():
     painting = Painting(_quad(), list(colours), texture_size=8)
     painting.label_texture()[:4, :4] = 1
     assert painting.paint(np.array([0.93, 0.93, 0.0]), 0.05, 1) == 1  # texel (7, 7) alone
-    view = View(eye=(0.5, 0.5, 3.0), target=(0.5, 0.5, 0.0), up=(0.0, 1.0, 0.0), fov_y_deg=2 * np.degrees(np.arctan(0.5 / 3)),
+    view = PageView(eye=(0.5, 0.5, 3.0), target=(0.5, 0.5, 0.0), up=(0.0, 1.0, 0.0), fov_y_deg=2 * np.degrees(np.arctan(0.5 / 3)),
                 width=64, height=64, light_intensity=0.0)
     mi.set_log_level(mi.LogLevel.Warn)
     image = np.array(mi.render(mi.load_dict(scene_dict(painting, palette, view, 1.0, SceneFiles())), spp=64))

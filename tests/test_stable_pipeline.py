@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from scatterlab.stable_rt.cache import SUBPIXELS, popcount, reproject
-from scatterlab.stable_rt.camera import PinholeCamera
+from scatterlab.geometry.camera import PinholeCamera
 from scatterlab.stable_rt.baselines import supersample
 from scatterlab.stable_rt.pipeline import StableRayTracer, reconstruct
 from scatterlab.stable_rt.shading import Light
@@ -25,7 +25,7 @@ def scene():
 
 
 def orbit(angle: float) -> PinholeCamera:
-    return PinholeCamera((3 * np.cos(angle), -3 * np.sin(angle) - 1, 1.5), (0, 0, 0.4), 40, W, H)
+    return PinholeCamera.look_at((3 * np.cos(angle), -3 * np.sin(angle) - 1, 1.5), (0, 0, 0.4), 40, W, H)
 
 
 def test_camera_projection_inverts_ray_generation():

@@ -41,7 +41,7 @@ def test_bilinear_and_bounds():
 @pytest.mark.slow
 def test_taa_converges_for_a_static_view_and_srt_flickers_less_than_supersampling():
     from scatterlab.render.backend import mitsuba
-    from scatterlab.stable_rt.camera import PinholeCamera
+    from scatterlab.geometry.camera import PinholeCamera
     from scatterlab.stable_rt.baselines import TemporalAntialiasing, supersample
     from scatterlab.stable_rt.pipeline import StableRayTracer
     from scatterlab.stable_rt.shading import Light
@@ -51,7 +51,7 @@ def test_taa_converges_for_a_static_view_and_srt_flickers_less_than_supersamplin
                           "ball": {"type": "sphere", "center": [0, 0, 0.5], "radius": 0.5},
                           "small": {"type": "sphere", "center": [0.9, 0.6, 0.3], "radius": 0.3}})
     light = Light((1.0, -1.0, 2.5), 20.0)
-    cameras = [PinholeCamera((3 * np.cos(0.02 * k), -3 * np.sin(0.02 * k) - 1, 1.5), (0, 0, 0.4), 40, 64, 48)
+    cameras = [PinholeCamera.look_at((3 * np.cos(0.02 * k), -3 * np.sin(0.02 * k) - 1, 1.5), (0, 0, 0.4), 40, 64, 48)
                for k in range(8)]
     reference = [supersample(scene, c, light, spp=64, jitter=False) for c in cameras]
     taa = TemporalAntialiasing(scene, light)

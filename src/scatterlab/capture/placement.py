@@ -8,7 +8,9 @@ scale) that takes its markers' model coordinates onto the triangulated ones: Kab
 by scipy's ``Rotation.align_vectors`` (a proper rotation: a reflection is never returned),
 Umeyama's (1991) scale, per piece, with the residual of every marker.
 
-Cameras follow the computer-vision convention: x = K [R | t] X, pixel x right, y down.
+Cameras are :class:`scatterlab.geometry.camera.PinholeCamera` s (x ∝ K [R | t] X, pixel x right, y down,
+its pixel convention; a calibration's OpenCV K converts with ``PinholeCamera.from_opencv``), and so
+are the pixel positions of the markers.
 """
 
 from __future__ import annotations
@@ -19,35 +21,10 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from scatterlab.errors import ScatterLabError
+from scatterlab.geometry.camera import PinholeCamera
 
 
-@dataclass(frozen=True)
-class View:
-    """A calibrated camera: intrinsics K (3 × 3, pixels), world-to-camera rotation R and translation t (m)."""
-
-    K: np.ndarray
-    R: np.ndarray
-    t: np.ndarray
-
-    def __post_init__(self) -> None:
-        K, R, t = (np.asarray(v, dtype=float) for v in (self.K, self.R, self.t))
-        if K.shape != (3, 3) or R.shape != (3, 3) or t.shape != (3,):
-            raise ScatterLabError("a view needs K and R as 3 × 3 matrices and t as three numbers")
-        if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
-            raise ScatterLabError("a view's R must be a rotation (orthonormal, determinant +1)")
-        for name, value in (("K", K), ("R", R), ("t", t)):
-            object.__setattr__(self, name, value)
-
-    @property
-    def projection(self) -> np.ndarray:
-        return self.K @ np.hstack([self.R, self.t[:, None]])
-
-    def project(self, points: np.ndarray) -> np.ndarray:
-        x = np.asarray(points, float) @ self.projection[:, :3].T + self.projection[:, 3]
-        return x[..., :2] / x[..., 2:3]
-
-
-def _dlt(views: Sequence[View], pixels: np.ndarray) -> np.ndarray:
+def _dlt(views: Sequence[PinholeCamera], pixels: np.ndarray) -> np.ndarray:
     rows = []
     for view, (x, y) in zip(views, pixels):
         P = view.projection
@@ -59,7 +36,7 @@ def _dlt(views: Sequence[View], pixels: np.ndarray) -> np.ndarray:
     return X[:3] / X[3]
 
 
-def _refine(views: Sequence[View], pixels: np.ndarray, start: np.ndarray) -> np.ndarray:
+def _refine(views: Sequence[PinholeCamera], pixels: np.ndarray, start: np.ndarray) -> np.ndarray:
     from scipy.optimize import least_squares
 
     def residual(X):
@@ -78,7 +55,7 @@ class Triangulated:
     dropped: tuple[int, ...]
 
 
-def triangulate(views: Sequence[View], pixels: Sequence[np.ndarray | None], *, outlier_px: float = 3.0) -> Triangulated:
+def triangulate(views: Sequence[PinholeCamera], pixels: Sequence[np.ndarray | None], *, outlier_px: float = 3.0) -> Triangulated:
     """One marker from its pixel positions in each view (None where it is not seen)."""
     seen = [i for i, p in enumerate(pixels) if p is not None]
     if len(seen) < 2:

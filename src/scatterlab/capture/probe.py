@@ -1,9 +1,10 @@
 """Mirror-probe environment maps: a photographed chrome ball unwrapped to a latitude–longitude image
 (paper II §3.H, after Debevec 1998's light probes).
 
-Camera convention (computer vision): pinhole at the origin, x right, y down, looking along +z;
-intrinsics K = [[f, 0, cx], [0, f, cy], [0, 0, 1]] in pixels, the centre of the top-left pixel
-at (0, 0) (OpenCV's convention: a centred principal point is ((W − 1)/2, (H − 1)/2)). The ball (radius R, centre o in
+Camera: ScatterLab's one pinhole model (:class:`scatterlab.geometry.camera.PinholeCamera`) in its
+own frame — at the origin, x right, y down, looking along +z — with its pixel convention: the
+centre of the top-left pixel at (½, ½), a centred principal point at (W/2, H/2) (OpenCV's values
+convert with :func:`~scatterlab.geometry.camera.from_opencv_px`). The ball (radius R, centre o in
 camera coordinates) is seen from c = 0. For each direction l of the map (paper II §3.H):
 
     v = (c − o)/‖c − o‖,  n = (v + l)/‖v + l‖,  p = o + R n,  p_proj = K p / p_z,
@@ -40,6 +41,7 @@ from typing import Literal, Sequence
 import numpy as np
 
 from scatterlab.errors import ScatterLabError
+from scatterlab.geometry.camera import PinholeCamera
 
 Model = Literal["exact", "pinhole", "orthographic"]
 MODELS = ("exact", "pinhole", "orthographic")
@@ -47,34 +49,6 @@ MODELS = ("exact", "pinhole", "orthographic")
 METALS = {"chrome": "Cr", "silver": "Ag", "aluminium": "Al"}
 _CAMERA_TO_MAP = np.diag([-1.0, -1.0, 1.0])
 _WORLD_TO_MAP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
-
-
-@dataclass(frozen=True)
-class PinholeCamera:
-    """Focal length and principal point in pixels, and the image size."""
-
-    focal_px: float
-    principal_px: tuple[float, float]
-    width: int
-    height: int
-
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.focal_px) and self.focal_px > 0):
-            raise ScatterLabError(f"the focal length must be > 0 pixels, got {self.focal_px!r}")
-
-    def project(self, points: np.ndarray) -> np.ndarray:
-        """Pixel coordinates (x right, y down) of camera-frame points (…, 3) with z > 0."""
-        points = np.asarray(points, dtype=float)
-        z = points[..., 2]
-        return np.stack([self.focal_px * points[..., 0] / z + self.principal_px[0],
-                         self.focal_px * points[..., 1] / z + self.principal_px[1]], axis=-1)
-
-    def ray(self, pixel: np.ndarray) -> np.ndarray:
-        """Unit direction through a pixel position (…, 2)."""
-        pixel = np.asarray(pixel, dtype=float)
-        d = np.stack([(pixel[..., 0] - self.principal_px[0]) / self.focal_px,
-                      (pixel[..., 1] - self.principal_px[1]) / self.focal_px, np.ones(pixel.shape[:-1])], axis=-1)
-        return d / np.linalg.norm(d, axis=-1, keepdims=True)
 
 
 @dataclass(frozen=True)
@@ -98,7 +72,7 @@ class MirrorBall:
                                   f"{camera.height} image, with a radius > 0")
         if x - radius_px < 0 or y - radius_px < 0 or x + radius_px > camera.width or y + radius_px > camera.height:
             raise ScatterLabError(f"the probe circle (centre {x}, {y}, radius {radius_px} px) leaves the image")
-        centre = camera.ray(np.array([x, y])) * distance_m
+        centre = camera.directions(np.array([x, y])) * distance_m
         return cls(tuple(centre), float(radius_m), (float(x), float(y), float(radius_px)))
 
 
@@ -252,10 +226,10 @@ def unwrap(photo: np.ndarray, camera: PinholeCamera, ball: MirrorBall, *, width:
         visible = n @ v > 0
     else:
         pixel = camera.project(p)
-    inside = (pixel[..., 0] >= 0) & (pixel[..., 0] <= camera.width - 1) & (pixel[..., 1] >= 0) & (
-        pixel[..., 1] <= camera.height - 1)
+    inside = (pixel[..., 0] >= 0.5) & (pixel[..., 0] <= camera.width - 0.5) & (pixel[..., 1] >= 0.5) & (
+        pixel[..., 1] <= camera.height - 0.5)
     valid = visible & inside
-    coords = [pixel[..., 1] - 0.0, pixel[..., 0]]  # pixel centres at integer coordinates
+    coords = [pixel[..., 1] - 0.5, pixel[..., 0] - 0.5]  # array indices: pixel centres sit at +½
     image = np.stack([map_coordinates(photo[..., c], coords, order=1, mode="nearest") for c in range(3)], axis=-1)
     u = -p / np.linalg.norm(p, axis=-1, keepdims=True)
     cos_view = np.sum(u * n, axis=-1)

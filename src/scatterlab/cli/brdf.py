@@ -211,13 +211,13 @@ def _render_and_report(scene, args: argparse.Namespace, summary: dict) -> int:
 def _render_painting(args: argparse.Namespace) -> int:
     from scatterlab.paint import painting as paintings
     from scatterlab.paint.environment import default_environment
-    from scatterlab.paint.ground_truth import SceneFiles, View, scene_dict
+    from scatterlab.paint.ground_truth import SceneFiles, PageView, scene_dict
     from scatterlab.paint.palette import painting_palette
     from scatterlab.render.plugins import load_error, register
 
     painting = paintings.load(args.painting)
     palette, sources = painting_palette(painting.materials, painting.sources, args.materials, progress=not args.quiet)
-    view = View.orbit(painting.mesh, elevation_deg=args.camera_elevation, azimuth_deg=args.camera_azimuth,
+    view = PageView.orbit(painting.mesh, elevation_deg=args.camera_elevation, azimuth_deg=args.camera_azimuth,
                       light_elevation_deg=args.light_elevation, light_azimuth_deg=args.light_azimuth,
                       light_intensity=args.light_intensity, width=args.width, height=args.height)
     environment = args.environment or (args.environment_radiance if args.environment_radiance is not None

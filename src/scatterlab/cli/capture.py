@@ -89,7 +89,7 @@ def register(groups: argparse._SubParsersAction) -> None:
 
     probe = commands.add_parser("probe", help="unwrap a mirror-ball photograph into a latitude–longitude EXR",
                                 description="Unwrap a linear photograph of a chrome ball (pinhole camera, x right, y "
-                                            "down, pixel centres at integers) into a latitude–longitude environment "
+                                            "down; pixel positions in OpenCV's convention, centres at integers) into a latitude–longitude environment "
                                             "map, dividing by the metal's Fresnel reflectance; unrecoverable "
                                             "directions are 0.")
     probe.add_argument("photo", metavar="PHOTO.exr", nargs="?", help="one probe photograph (or --views)")
@@ -279,19 +279,22 @@ def run_probe(args: argparse.Namespace) -> int:
 
 
 def _unwrap_view(view: dict, args: argparse.Namespace):
-    """(unwrapped map, centre, radius) of one probe photograph described by ``view``."""
-    from scatterlab.capture.probe import MirrorBall, PinholeCamera, fit_circle, level_camera, unwrap
+    """(unwrapped map, centre, radius) of one probe photograph described by ``view``, whose pixel
+    positions (principal point, circle centre, edge points) are OpenCV's, as image tools give them."""
+    from scatterlab.capture.probe import MirrorBall, fit_circle, level_camera, unwrap
+    from scatterlab.geometry.camera import PinholeCamera, from_opencv_px
 
     photo = _read_linear(view["image"])
     height, width = photo.shape[:2]
     principal = view.get("principal_px") or ((width - 1) / 2, (height - 1) / 2)
-    camera = PinholeCamera(float(view["focal_px"]), tuple(principal), width, height)
+    camera = PinholeCamera(float(view["focal_px"]), tuple(from_opencv_px(principal).tolist()), width, height)
     if view.get("edge_points") is not None:
         x, y, radius = fit_circle(np.asarray(view["edge_points"], float))
         centre = (x, y)
     else:
         centre, radius = tuple(view["center_px"]), float(view["radius_px"])
-    ball = MirrorBall.from_image(camera, centre, radius, float(view["distance_m"]), float(view["ball_radius_m"]))
+    ball = MirrorBall.from_image(camera, tuple(from_opencv_px(centre).tolist()), radius, float(view["distance_m"]),
+                                 float(view["ball_radius_m"]))
     forward = view.get("camera_forward")
     pose = level_camera(np.asarray(forward, float)) if forward is not None else None
     unwrapped = unwrap(photo, camera, ball, width=args.width, model=args.model, metal=args.metal,
@@ -326,14 +329,15 @@ def _probe_views(args: argparse.Namespace) -> list:
     return views
 
 
-def _views(path: str):
-    from scatterlab.capture.placement import View
+def _views(path: str, size: tuple[int, int] | None = None):
+    """The views file's data and its cameras (OpenCV calibrations: K, R, t), of image ``size`` if given."""
     from scatterlab.errors import ScatterLabError
     from scatterlab.files import read_json
+    from scatterlab.geometry.camera import PinholeCamera
 
     data = read_json(path, "views")
     try:
-        return data, [View(c["K"], c["R"], c["t"]) for c in data["cameras"]]
+        return data, [PinholeCamera.from_opencv(c["K"], c["R"], c["t"], *(size or (None, None))) for c in data["cameras"]]
     except (KeyError, TypeError, ValueError) as exc:
         raise ScatterLabError(f"{path}: needs cameras, each with K, R and t ({exc})") from None
 
@@ -346,15 +350,14 @@ def run_camera(args: argparse.Namespace) -> int:
     from scatterlab.render.scenes.liquid_glass import CameraSpec, LiquidGlassScene
     from scatterlab.render.scenes.registry import read_scene, save_scene
 
-    _, views = _views(args.views)
-    if args.view >= len(views):
-        raise ScatterLabError(f"{args.views} has {len(views)} camera(s); --view {args.view} is not one of them")
     width, height = (int(v) for v in args.image_size)
     if width < 1 or height < 1 or (width, height) != tuple(args.image_size):
         raise ScatterLabError(f"--image-size must be two positive whole numbers, got {args.image_size}")
-    view = views[args.view]
+    _, views = _views(args.views, (width, height))
+    if args.view >= len(views):
+        raise ScatterLabError(f"{args.views} has {len(views)} camera(s); --view {args.view} is not one of them")
     description = read_scene(args.scene, kinds=("liquid",)) if args.scene else LiquidGlassScene()
-    posed = replace(description, camera=CameraSpec.from_calibration(view.K, view.R, view.t, width, height))
+    posed = replace(description, camera=CameraSpec.from_camera(views[args.view]))
     path = save_scene(posed, args.out, overwrite=args.overwrite)
     if args.json:
         print_json({"file": str(path), "camera": to_dict(posed.camera)})
@@ -378,11 +381,12 @@ def run_place(args: argparse.Namespace) -> int:
     from scatterlab.capture.placement import fit_rigid, triangulate
     from scatterlab.errors import ScatterLabError
     from scatterlab.files import read_json
+    from scatterlab.geometry.camera import from_opencv_px
 
     views_data, views = _views(args.views)
     model_data = read_json(args.model_points, "model points")
     try:
-        markers = {name: [None if p is None else np.asarray(p, float) for p in pixels]
+        markers = {name: [None if p is None else from_opencv_px(p) for p in pixels]  # OpenCV's pixels, as detected
                    for name, pixels in views_data["markers"].items()}
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise ScatterLabError(f"{args.views}: needs markers {{name: [[x, y] | null per view]}} ({exc})") from None

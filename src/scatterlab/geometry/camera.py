@@ -38,22 +38,22 @@ def to_opencv_px(xy: Sequence[float] | np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class PinholeCamera:
-    """Focal length and principal point in pixels (ScatterLab's convention), the image size, and the
-    pose: ``rotation`` (world → camera, rows right/down/forward) and the centre ``eye``. The default
-    pose is the camera frame itself (world = camera coordinates)."""
+    """Focal length and principal point in pixels (ScatterLab's convention), the image size (None where
+    only projection matters, as for triangulation), and the pose: ``rotation`` (world → camera, rows
+    right/down/forward) and the centre ``eye``. The default pose is the camera frame itself."""
 
     focal_px: float
     principal_px: tuple[float, float]
-    width: int
-    height: int
+    width: int | None
+    height: int | None
     rotation: tuple[tuple[float, float, float], ...] = _IDENTITY
     eye: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.focal_px) and self.focal_px > 0):
             raise ScatterLabError(f"the focal length must be > 0 pixels, got {self.focal_px!r}")
-        if not (isinstance(self.width, (int, np.integer)) and isinstance(self.height, (int, np.integer))
-                and self.width > 0 and self.height > 0):
+        sized = (self.width, self.height) != (None, None)
+        if sized and not all(isinstance(v, (int, np.integer)) and v > 0 for v in (self.width, self.height)):
             raise ScatterLabError(f"the image size must be positive whole numbers, got {self.width}×{self.height}")
         R = np.asarray(self.rotation, float)
         if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
@@ -61,6 +61,7 @@ class PinholeCamera:
         if np.shape(self.principal_px) != (2,) or np.shape(self.eye) != (3,):
             raise ScatterLabError("a camera needs a principal point (x, y) and an eye (x, y, z)")
         object.__setattr__(self, "_axes", tuple(tuple(float(v) for v in row) for row in R))
+        object.__setattr__(self, "_inv_focal", 1.0 / float(self.focal_px))
 
     # ---- constructors
 
@@ -75,12 +76,13 @@ class PinholeCamera:
         down = np.cross(forward, right)
         if not 0 < fov_deg < 180:
             raise ScatterLabError(f"the field of view must be in (0°, 180°), got {fov_deg!r}")
-        focal = (width / 2) / math.tan(math.radians(fov_deg) / 2)
+        focal = 1.0 / (math.tan(math.radians(fov_deg) / 2) / (width / 2))
         return cls(focal, (width / 2, height / 2), width, height, tuple(map(tuple, (right, down, forward))),
                    tuple(float(v) for v in eye))
 
     @classmethod
-    def from_opencv(cls, K: np.ndarray, R: np.ndarray, t: np.ndarray, width: int, height: int) -> PinholeCamera:
+    def from_opencv(cls, K: np.ndarray, R: np.ndarray, t: np.ndarray, width: int | None = None,
+                    height: int | None = None) -> PinholeCamera:
         """The camera of a calibration x = K [R | t] X in OpenCV's convention (square pixels, no skew)."""
         K, R, t = (np.asarray(v, dtype=float) for v in (K, R, t))
         if K.shape != (3, 3) or R.shape != (3, 3) or t.shape != (3,):
@@ -101,6 +103,17 @@ class PinholeCamera:
         return -self.R @ np.asarray(self.eye, float)
 
     @property
+    def K(self) -> np.ndarray:
+        """The intrinsic matrix in ScatterLab's pixel convention."""
+        return np.array([[self.focal_px, 0.0, self.principal_px[0]], [0.0, self.focal_px, self.principal_px[1]],
+                         [0.0, 0.0, 1.0]])
+
+    @property
+    def projection(self) -> np.ndarray:
+        """P = K [R | t], 3 × 4: x_px ∝ P (X, 1)."""
+        return self.K @ np.hstack([self.R, self.t[:, None]])
+
+    @property
     def opencv_K(self) -> np.ndarray:
         """The intrinsic matrix in OpenCV's convention."""
         cx, cy = to_opencv_px(self.principal_px)
@@ -109,12 +122,18 @@ class PinholeCamera:
     @property
     def fov_deg(self) -> float:
         """The horizontal field of view (for a centred principal point)."""
+        self._need_size()
         return math.degrees(2 * math.atan(self.width / (2 * self.focal_px)))
+
+    def _need_size(self) -> None:
+        if self.width is None or self.height is None:
+            raise ScatterLabError("this camera has no image size")
 
     # ---- pixels and rays
 
     def pixel_centres(self) -> np.ndarray:
         """The centre of every pixel, (H·W, 2), row by row."""
+        self._need_size()
         ys, xs = np.mgrid[0:self.height, 0:self.width]
         return np.stack([xs.ravel() + 0.5, ys.ravel() + 0.5], axis=1).astype(np.float64)
 
@@ -122,8 +141,8 @@ class PinholeCamera:
         """Unit world directions of the rays through image positions (…, 2)."""
         xy = np.asarray(xy, dtype=np.float64)
         right, down, forward = (np.asarray(a) for a in self._axes)
-        u = (xy[..., 0] - self.principal_px[0]) / self.focal_px
-        v = (xy[..., 1] - self.principal_px[1]) / self.focal_px
+        u = (xy[..., 0] - self.principal_px[0]) * self._inv_focal
+        v = (xy[..., 1] - self.principal_px[1]) * self._inv_focal
         d = forward + u[..., None] * right + v[..., None] * down
         return d / np.linalg.norm(d, axis=-1, keepdims=True)
 
@@ -139,7 +158,7 @@ class PinholeCamera:
         x, y, z = (flat[:, i] - e for i, e in enumerate(map(float, self.eye)))
         depth = x * forward[0] + y * forward[1] + z * forward[2]
         with np.errstate(divide="ignore", invalid="ignore"):
-            s = self.focal_px / depth
+            s = 1.0 / (depth * self._inv_focal)
             xy = np.empty((len(flat), 2), flat.dtype)
             xy[:, 0] = (x * right[0] + y * right[1] + z * right[2]) * s + self.principal_px[0]
             xy[:, 1] = (x * down[0] + y * down[1] + z * down[2]) * s + self.principal_px[1]

@@ -28,7 +28,7 @@ from scatterlab.paint.painting import Painting
 
 
 @dataclass(frozen=True)
-class View:
+class PageView:
     """What the page shows: a pinhole camera (vertical field of view), the object's 4 × 4 placement
     (row-major), the point light, and the image size."""
 
@@ -60,7 +60,7 @@ class View:
             raise ScatterLabError(f"view.light_intensity must be in [0, 1e9], got {self.light_intensity!r}")
 
     @classmethod
-    def from_dict(cls, data: object) -> "View":
+    def from_dict(cls, data: object) -> "PageView":
         if not isinstance(data, dict):
             raise ScatterLabError("a view is a JSON object")
         known = set(cls.__dataclass_fields__)
@@ -75,7 +75,7 @@ class View:
 
     @classmethod
     def orbit(cls, mesh: TriangleMesh, *, elevation_deg: float, azimuth_deg: float, light_elevation_deg: float,
-              light_azimuth_deg: float, light_intensity: float, width: int, height: int) -> "View":
+              light_azimuth_deg: float, light_intensity: float, width: int, height: int) -> "PageView":
         """Camera and light orbiting ``mesh`` (azimuth 0 looks along +y): the camera at 3.4 bounding radii,
         the light at 2.5 as the page's light sliders place it (three.js' bounding sphere: the box's centre,
         the farthest vertex's distance)."""
@@ -130,7 +130,7 @@ class SceneFiles:
         return str(path)
 
 
-def scene_dict(painting: Painting, palette: list[PaintMaterial], view: View, environment: Environment | str | float,
+def scene_dict(painting: Painting, palette: list[PaintMaterial], view: PageView, environment: Environment | str | float,
                files: SceneFiles, *, sources: list[str] | None = None, max_depth: int = 4) -> dict:
     """The Mitsuba scene: the painted model (two-sided ``merl`` BSDFs; one mesh per material, or one mesh
     with a label texture), the point light, and the environment (an :class:`Environment`, an EXR file in

@@ -286,7 +286,7 @@ class PaintApp:
         return web.json_response(self.state())
 
     async def post_truth(self, request: web.Request) -> web.Response:
-        from scatterlab.paint.ground_truth import View
+        from scatterlab.paint.ground_truth import PageView
 
         try:
             data = json.loads(await read_body(request, 64 * 1024, "a view"))
@@ -294,7 +294,7 @@ class PaintApp:
             raise ScatterLabError(f"the request is not JSON: {exc}") from None
         if not isinstance(data, dict):
             raise ScatterLabError("the request is a JSON object")
-        view = View.from_dict(data.get("view"))
+        view = PageView.from_dict(data.get("view"))
         exposure, tone = float(data.get("exposure", 1.0)), int(data.get("tone", 1))
         if not (0 < exposure < 1e6 and tone in (0, 1)):
             raise ScatterLabError("exposure must be > 0 and tone 0 (clip) or 1 (Reinhard)")

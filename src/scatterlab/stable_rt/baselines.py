@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from scatterlab.stable_rt.cache import slots
-from scatterlab.stable_rt.camera import PinholeCamera
+from scatterlab.geometry.camera import PinholeCamera
 from scatterlab.stable_rt.blinn_phong import Glossy, Materials, MaterialTable, material_table
 from scatterlab.stable_rt.pipeline import RigidMotion, add_time, phase_clock, reconstruct
 from scatterlab.stable_rt.rays import FAR_M, occluded_before, trace

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from scatterlab.stable_rt.cache import SUBPIXELS, analyse, reproject, slots
-from scatterlab.stable_rt.camera import PinholeCamera
+from scatterlab.geometry.camera import PinholeCamera
 from scatterlab.stable_rt.blinn_phong import Glossy, Materials, MaterialTable, material_table
 from scatterlab.stable_rt.rays import FAR_M, index_of, shape_addresses
 from scatterlab.stable_rt.shading import BACKGROUND, Light, one_bounce, shade

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from scatterlab.stable_rt.camera import PinholeCamera
+from scatterlab.geometry.camera import PinholeCamera
 from scatterlab.stable_rt.blinn_phong import Glossy, Materials
 from scatterlab.stable_rt.shading import Light
 
@@ -70,7 +70,7 @@ def hairball(*, frames: int = 10, width: int = 96, height: int = 72, curves: int
                               "hair": {"type": "linearcurve", "filename": path}})
     finally:
         os.unlink(path)
-    cameras = [PinholeCamera((4 * np.cos(turn_rad_per_frame * k), -4 * np.sin(turn_rad_per_frame * k), 2.0),
+    cameras = [PinholeCamera.look_at((4 * np.cos(turn_rad_per_frame * k), -4 * np.sin(turn_rad_per_frame * k), 2.0),
                              (0.0, 0.0, 1.1), 40.0, width, height) for k in range(frames)]
     return Sequence(scene, Light((2.0, -2.0, 4.0), 40.0), cameras)
 
@@ -94,7 +94,7 @@ def glossy(*, frames: int = 10, width: int = 96, height: int = 72, step_m: float
         "still": {"type": "sphere", "center": [0.5, 0.8, 0.3], "radius": 0.3},
     })
     transforms = [{"mover": _translation_scale(start + [step_m * k, 0.0, 0.0], 0.45)} for k in range(frames)]
-    cameras = [PinholeCamera((0.2 * max(0, k - frames // 2) * 0.05, -3.5, 1.6), (0.0, 0.3, 0.4), 40.0, width, height)
+    cameras = [PinholeCamera.look_at((0.2 * max(0, k - frames // 2) * 0.05, -3.5, 1.6), (0.0, 0.3, 0.4), 40.0, width, height)
                for k in range(frames)]
     return Sequence(scene, Light((1.5, -1.5, 3.0), 25.0), cameras, ("mover",), transforms)
 
@@ -133,7 +133,7 @@ def text(*, frames: int = 10, width: int = 96, height: int = 72) -> Sequence:
     scene = mi.load_dict({"type": "scene", "floor": {"type": "rectangle", "to_world": mi.ScalarTransform4f().scale(4)}})
     material = Glossy(diffuse=0.8, specular=0.1, exponent=20.0,
                       texture=_text_texture("ScatterLab\nstable ray tracing\n0123456789"))
-    cameras = [PinholeCamera((-0.3 + 0.015 * k, -1.6, 0.5), (0.0 + 0.015 * k, 0.0, 0.0), 35.0, width, height)
+    cameras = [PinholeCamera.look_at((-0.3 + 0.015 * k, -1.6, 0.5), (0.0 + 0.015 * k, 0.0, 0.0), 35.0, width, height)
                for k in range(frames)]
     return Sequence(scene, Light((0.0, -0.5, 2.0), 8.0), cameras, materials=Materials(material))
 
@@ -180,7 +180,7 @@ def atrium(*, frames: int = 10, width: int = 96, height: int = 72, columns: int 
         **{f"column{k}": TERRACOTTA if k % 2 else SANDSTONE for k in range(columns)}})
     lights = [Light((1.2 * np.cos(light_rad_per_frame * k), 1.2 * np.sin(light_rad_per_frame * k), 2.2), 30.0)
               for k in range(frames)]
-    cameras = [PinholeCamera((0.0, -4.5 + 0.04 * k, 1.4), (0.0, 0.0, 0.8), 55.0, width, height) for k in range(frames)]
+    cameras = [PinholeCamera.look_at((0.0, -4.5 + 0.04 * k, 1.4), (0.0, 0.0, 0.8), 55.0, width, height) for k in range(frames)]
     return Sequence(scene, lights[0], cameras, lights=lights, materials=materials)
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from scatterlab.stable_rt import names
-from scatterlab.stable_rt.camera import PinholeCamera
+from scatterlab.geometry.camera import PinholeCamera
 
 
 def _neighbourhood(image: np.ndarray) -> np.ndarray:

@@ -12,6 +12,7 @@ import numpy as np
 
 from scatterlab._validate import check_fields, finite_in_range
 from scatterlab.errors import ScatterLabError
+from scatterlab.geometry.camera import PinholeCamera
 from scatterlab.materials import get_liquid
 from scatterlab.render.scenes.specs import EnvironmentSpec, StudioSpec
 
@@ -156,21 +157,26 @@ class CameraSpec:
             raise ScatterLabError("camera.principal_offset must be two fractions of the image in [−0.5, 0.5]")
 
     @classmethod
-    def from_calibration(cls, K: np.ndarray, R: np.ndarray, t: np.ndarray, width: int, height: int, *,
-                         sensor_width_mm: float = 36.0) -> CameraSpec:
-        """The camera of a calibration x = K [R | t] X (world → camera, x right, y down, z forward; pixel
-        centres at integers) for an image of ``width`` × ``height``; square pixels, no skew."""
-        K, R, t = (np.asarray(v, dtype=float) for v in (K, R, t))
-        if K.shape != (3, 3) or R.shape != (3, 3) or t.shape != (3,):
-            raise ScatterLabError("a calibration needs K and R as 3 × 3 matrices and t as three numbers")
-        if abs(K[0, 0] - K[1, 1]) > 1e-3 * K[0, 0] or abs(K[0, 1]) > 1e-9 * K[0, 0]:
-            raise ScatterLabError("ScatterLab's cameras have square pixels and no skew (K[0,0] = K[1,1], K[0,1] = 0)")
-        position = -R.T @ t
-        forward, down = R[2], R[1]
-        offset = ((K[0, 2] - (width - 1) / 2) / width, (K[1, 2] - (height - 1) / 2) / height)
-        return cls(focal_length_mm=float(K[0, 0] * sensor_width_mm / width), sensor_width_mm=sensor_width_mm,
+    def from_camera(cls, camera: PinholeCamera, *, sensor_width_mm: float = 36.0) -> CameraSpec:
+        """The glass scene's camera of a calibrated :class:`~scatterlab.geometry.camera.PinholeCamera` (its image
+        size given): its pose, its focal length on a ``sensor_width_mm`` sensor, its principal point."""
+        if camera.width is None or camera.height is None:
+            raise ScatterLabError("a scene camera needs the calibrated camera's image size")
+        right, down, forward = camera.R
+        position = np.asarray(camera.eye, float)
+        offset = ((camera.principal_px[0] - camera.width / 2) / camera.width,
+                  (camera.principal_px[1] - camera.height / 2) / camera.height)
+        return cls(focal_length_mm=float(camera.focal_px * sensor_width_mm / camera.width), sensor_width_mm=sensor_width_mm,
                    pose="look_at", position_m=tuple(position.tolist()), look_at_m=tuple((position + forward).tolist()),
                    up=tuple((-down).tolist()), principal_offset=(float(offset[0]), float(offset[1])))
+
+    @classmethod
+    def from_calibration(cls, K: np.ndarray, R: np.ndarray, t: np.ndarray, width: int, height: int, *,
+                         sensor_width_mm: float = 36.0) -> CameraSpec:
+        """The camera of an OpenCV calibration x = K [R | t] X (pixel centres at integers) for an image of
+        ``width`` × ``height`` (:meth:`from_camera` of :meth:`PinholeCamera.from_opencv
+        <scatterlab.geometry.camera.PinholeCamera.from_opencv>`)."""
+        return cls.from_camera(PinholeCamera.from_opencv(K, R, t, width, height), sensor_width_mm=sensor_width_mm)
 
     @property
     def horizontal_fov_deg(self) -> float:
