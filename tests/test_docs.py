@@ -85,3 +85,40 @@ def test_the_api_reference_builds_without_a_warning(tmp_path):
     assert result.returncode == 0, result.stderr[-4000:]
     page = (tmp_path / "html" / "generated" / "scatterlab.render.integrators.volpath_mnee.html").read_text()
     assert "<th" in page and "max_interfaces" in page and "Parameter" in page
+
+
+#: The science floors whose public API (their ``__all__``) carries numpydoc sections.
+DOCUMENTED_FLOORS = ("scatterlab.color", "scatterlab.optics", "scatterlab.bssrdf", "scatterlab.geometry",
+                     "scatterlab.materials", "scatterlab.compare", "scatterlab.brdf", "scatterlab.capture",
+                     "scatterlab.exr")
+#: A source cited in the prose: an author and a year, e.g. "(Frisvad et al. 2007" or "Jensen et al. 2001".
+CITATION = r"[A-Z][\w'’-]+(?: et al\.| & [A-Z][\w'’-]+|,? [A-Z][\w'’-]+)*,? (?:19|20)\d\d\b"
+
+
+def _public_functions():
+    import inspect
+
+    for package in DOCUMENTED_FLOORS:
+        module = importlib.import_module(package)
+        for name in module.__all__:
+            value = getattr(module, name)
+            if inspect.isfunction(value):
+                yield f"{value.__module__}.{name}"
+
+
+@pytest.mark.parametrize("name", sorted(set(_public_functions())))
+def test_public_functions_of_the_numpy_floors_document_parameters_returns_and_references(name):
+    """numpydoc's own validation: every parameter documented (none unknown), a Returns section, the
+    sections in order; and a References section wherever the text cites a source."""
+    import re
+
+    from numpydoc.docscrape import FunctionDoc
+    from numpydoc.validate import validate
+
+    errors = [(code, message) for code, message in validate(name)["errors"]
+              if code in ("PR01", "PR02", "PR03", "RT01", "GL07", "GL08")]
+    assert not errors, errors
+    module, _, function = name.rpartition(".")
+    doc = FunctionDoc(getattr(importlib.import_module(module), function))
+    prose = " ".join(doc["Summary"] + doc["Extended Summary"])
+    assert not re.search(CITATION, prose) or doc["References"], f"{name} cites a source but has no References"

@@ -1,4 +1,4 @@
-"""Sphinx configuration of ScatterLab's API reference (``make docs``; warnings are errors)."""
+"""Sphinx configuration of ScatterLab's API reference (``make docs``; numpydoc sections; warnings are errors)."""
 
 import os
 import sys
@@ -7,7 +7,7 @@ sys.path.insert(0, os.path.abspath("_ext"))
 
 project = "ScatterLab"
 author = "ScatterLab developers"
-extensions = ["sphinx.ext.autodoc", "sphinx.ext.autosummary", "sphinx.ext.napoleon", "sphinx.ext.mathjax",
+extensions = ["sphinx.ext.autodoc", "sphinx.ext.autosummary", "numpydoc", "sphinx.ext.mathjax",
               "pluginparameters"]
 autosummary_generate = True
 autosummary_imported_members = False
@@ -19,8 +19,8 @@ autodoc_member_order = "bysource"
 # Mitsuba, Dr.Jit and the web stack are imported lazily by the modules that render; the reference is
 # built from docstrings alone, so none of them is needed (and none is imported here).
 autodoc_mock_imports = ["mitsuba", "drjit", "ray", "aiohttp", "trimesh"]
-napoleon_numpy_docstring = True
-napoleon_google_docstring = False
+numpydoc_show_class_members = False  # autodoc lists the members; numpydoc's own tables would repeat them
+numpydoc_validation_checks: set[str] = set()  # tests/test_docs.py validates the numpy floors' API
 nitpicky = False
 templates_path = ["_templates"]
 exclude_patterns = ["_build"]

@@ -17,6 +17,9 @@ from scatterlab.errors import ScatterLabError
 from scatterlab.files import write_atomically
 
 
+__all__ = ["read_exr", "write_exr"]
+
+
 def _openexr():
     import OpenEXR  # deferred: only EXR work pays for the import
 
@@ -24,7 +27,18 @@ def _openexr():
 
 
 def read_exr(path: str | os.PathLike) -> np.ndarray:
-    """An RGB (or luminance) EXR as a float32 (H, W, 3) array, values as stored (linear)."""
+    """An RGB (or luminance) EXR as a float32 (H, W, 3) array, values as stored (linear).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        An OpenEXR file.
+
+    Returns
+    -------
+    ndarray
+        float32, (H, W, 3).
+    """
     source = Path(path)
     if not source.is_file():
         raise ScatterLabError(f"no such image: {source}")
@@ -46,7 +60,22 @@ def read_exr(path: str | os.PathLike) -> np.ndarray:
 
 
 def write_exr(path: str | os.PathLike, image: np.ndarray, *, overwrite: bool = False) -> Path:
-    """Linear float32 RGB OpenEXR (an (H, W, 3) array); refuses to replace a file unless ``overwrite``."""
+    """Linear float32 RGB OpenEXR (an (H, W, 3) array); refuses to replace a file unless ``overwrite``.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Where to write.
+    image : array_like
+        (H, W, 3) linear RGB.
+    overwrite : bool
+        Replace an existing file.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     pixels = np.asarray(image, dtype=np.float32)
     if pixels.ndim != 3 or pixels.shape[2] != 3 or 0 in pixels.shape:
         raise ScatterLabError(f"an EXR image must be a non-empty (H, W, 3) array, got shape {pixels.shape}")

@@ -168,6 +168,23 @@ def tabulate(brdf: Callable[[np.ndarray, np.ndarray], np.ndarray], name: str = "
 
     Centres whose directions fall below the horizon are evaluated too (a bin near grazing holds
     valid pairs although its centre does not); a negative value is stored as unmeasured.
+
+    Parameters
+    ----------
+    brdf : callable
+        ``brdf(wi, wo)`` of unit directions (..., 3) → (..., 3) in sr⁻¹.
+    name : str
+        The table's name.
+
+    Returns
+    -------
+    MerlBRDF
+        The table.
+
+    References
+    ----------
+    S. Rusinkiewicz, "A new change of variables for efficient BRDF representation", EGWR 1998 (the
+    half/difference angles of the MERL layout).
     """
     theta_h, theta_d, phi_d = bin_centres()
     wi, wo = directions_from_half_diff(theta_h, np.zeros_like(theta_h), theta_d, phi_d)
@@ -177,7 +194,23 @@ def tabulate(brdf: Callable[[np.ndarray, np.ndarray], np.ndarray], name: str = "
 
 
 def read_merl(path: str | os.PathLike) -> MerlBRDF:
-    """Read a MERL ``.binary`` file; truncated files, other dimensions and NaNs are clear errors."""
+    """Read a MERL ``.binary`` file; truncated files, other dimensions and NaNs are clear errors.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A MERL ``.binary`` file.
+
+    Returns
+    -------
+    MerlBRDF
+        The table (90 × 90 × 180 × 3, sr⁻¹; unmeasured bins negative).
+
+    References
+    ----------
+    W. Matusik, H. Pfister, M. Brand and L. McMillan, "A data-driven reflectance model",
+    ACM TOG 22(3), 2003 (the format).
+    """
     source = Path(path)
     try:
         data = source.read_bytes()
@@ -197,6 +230,21 @@ def read_merl(path: str | os.PathLike) -> MerlBRDF:
 
 
 def write_merl(table: MerlBRDF, path: str | os.PathLike, *, overwrite: bool = False) -> Path:
-    """Write ``table`` as a MERL ``.binary`` file (atomically; never replacing a file unasked)."""
+    """Write ``table`` as a MERL ``.binary`` file (atomically; never replacing a file unasked).
+
+    Parameters
+    ----------
+    table : MerlBRDF
+        The table.
+    path : str or PathLike
+        Where to write.
+    overwrite : bool
+        Replace an existing file.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     payload = np.asarray(DIMS, dtype="<i4").tobytes() + np.ascontiguousarray(table.stored, dtype="<f8").tobytes()
     return write_atomically(path, lambda tmp: tmp.write_bytes(payload), overwrite=overwrite)

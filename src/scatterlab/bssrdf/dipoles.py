@@ -36,6 +36,29 @@ def standard_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUM
     """Jensen et al. 2001 (Eq. 4–6): S_d = R_d(r)/π with z_r = 1/σt′, z_v = z_r(1 + 4A/3).
 
     A = (1 + F_dr)/(1 − F_dr) with Jensen's F_dr polynomial; depends on r = ∣xₒ − xᵢ∣ only.
+
+    Parameters
+    ----------
+    m : Medium
+        The medium: σs, σa (m⁻¹), g and the relative index η, per channel.
+    xi, ni, wi : array_like
+        Point of incidence (m), its outward normal and the direction towards the light, (..., 3).
+    xo, no : array_like
+        Point of emergence (m) and its outward normal, (..., 3).
+    ops : SimpleNamespace, optional
+        The array operations (numpy by default; the renderer passes Dr.Jit's).
+    params : SimpleNamespace, optional
+        The model's per-medium constants, precomputed once for many evaluations.
+
+    Returns
+    -------
+    ndarray
+        The diffuse part S_d in m⁻², (..., channels).
+
+    References
+    ----------
+    H. W. Jensen, S. R. Marschner, M. Levoy and P. Hanrahan, "A practical model for subsurface
+    light transport", SIGGRAPH 2001, Eqs. 4–6.
     """
     p = params or standard_dipole_parameters(m)
     x = xo - xi
@@ -66,6 +89,28 @@ def better_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUMPY
 
     S_d = α′/(4C_φ(1/η) 4π²) [C_φ(η)/D (e^{−σtr d_r}/d_r − e^{−σtr d_v}/d_v)
           + C_E(η)(z_r(1+σtr d_r)e^{−σtr d_r}/d_r³ + z_v(1+σtr d_v)e^{−σtr d_v}/d_v³)].
+
+    Parameters
+    ----------
+    m : Medium
+        The medium: σs, σa (m⁻¹), g and the relative index η, per channel.
+    xi, ni, wi : array_like
+        Point of incidence (m), its outward normal and the direction towards the light, (..., 3).
+    xo, no : array_like
+        Point of emergence (m) and its outward normal, (..., 3).
+    ops : SimpleNamespace, optional
+        The array operations (numpy by default; the renderer passes Dr.Jit's).
+    params : SimpleNamespace, optional
+        The model's per-medium constants, precomputed once for many evaluations.
+
+    Returns
+    -------
+    ndarray
+        The diffuse part S_d in m⁻², (..., channels).
+
+    References
+    ----------
+    E. d'Eon, "A better dipole", Tech. report, 2012; the thesis §2.2.6.
     """
     p = params or better_dipole_parameters(m)
     x = xo - xi
@@ -108,6 +153,29 @@ def directional_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = 
 
     Real ray source along ω₁₂ with modified distance d_r; virtual source at
     xᵥ = xᵢ + 2A d_e n*ᵢ travelling along ω₁₂ mirrored in the modified tangent plane (n*ᵢ).
+
+    Parameters
+    ----------
+    m : Medium
+        The medium: σs, σa (m⁻¹), g and the relative index η, per channel.
+    xi, ni, wi : array_like
+        Point of incidence (m), its outward normal and the direction towards the light, (..., 3).
+    xo, no : array_like
+        Point of emergence (m) and its outward normal, (..., 3).
+    ops : SimpleNamespace, optional
+        The array operations (numpy by default; the renderer passes Dr.Jit's).
+    params : SimpleNamespace, optional
+        The model's per-medium constants, precomputed once for many evaluations.
+
+    Returns
+    -------
+    ndarray
+        The diffuse part S_d in m⁻², (..., channels).
+
+    References
+    ----------
+    J. R. Frisvad, T. Hachisuka and T. K. Kjeldsen, "Directional dipole model for subsurface
+    scattering", ACM TOG 34(1), 2014 (the thesis, paper III, appendix A).
     """
     p = params or directional_dipole_parameters(m)
     ch = lambda v: ops.channel(v, p.channels)  # noqa: E731 - lift point scalars to channels
@@ -156,6 +224,29 @@ def photon_beam_diffusion(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace
     point-source response S_pt = 1/(4C_φ(1/η) 4π²) e^{−σtr r}/r³ [C_φ r²/D + C_E (1 + σtr r) (xₒ − x)·nₒ]
     and the mirror image in the extrapolated boundary 2AD above the surface; Gauss–Laguerre
     quadrature in σt′ t. Oblique incidence shifts the beam, so the profile is directional.
+
+    Parameters
+    ----------
+    m : Medium
+        The medium: σs, σa (m⁻¹), g and the relative index η, per channel.
+    xi, ni, wi : array_like
+        Point of incidence (m), its outward normal and the direction towards the light, (..., 3).
+    xo, no : array_like
+        Point of emergence (m) and its outward normal, (..., 3).
+    ops : SimpleNamespace, optional
+        The array operations (numpy by default; the renderer passes Dr.Jit's).
+    params : SimpleNamespace, optional
+        The model's per-medium constants, precomputed once for many evaluations.
+
+    Returns
+    -------
+    ndarray
+        The diffuse part S_d in m⁻², (..., channels).
+
+    References
+    ----------
+    R. Habel, P. H. Christensen and W. Jarosz, "Photon beam diffusion: a hybrid Monte Carlo method
+    for subsurface scattering", Computer Graphics Forum 32(4), 2013.
     """
     p = params or photon_beam_diffusion_parameters(m)
     ch = lambda v: ops.channel(v, p.channels)  # noqa: E731
@@ -213,7 +304,28 @@ PARAMETERS: dict[str, Callable] = {
 
 
 def bssrdf(model: str | Callable, m: Medium, xi, ni, wi, xo, no, wo) -> np.ndarray:
-    """Full BSSRDF S = F_t(η, ωₒ) S_d(xᵢ, ωᵢ; xₒ) F_t(η, ωᵢ) (numpy), in m⁻² sr⁻¹."""
+    """Full BSSRDF S = F_t(η, ωₒ) S_d(xᵢ, ωᵢ; xₒ) F_t(η, ωᵢ) (numpy), in m⁻² sr⁻¹.
+
+    Parameters
+    ----------
+    model : str or callable
+        A model's name (:data:`~scatterlab.bssrdf.dipoles.MODELS`) or its function.
+    m : Medium
+        The medium.
+    xi, ni, wi : array_like
+        Point of incidence (m), its normal and the direction towards the light, (..., 3).
+    xo, no, wo : array_like
+        Point of emergence (m), its normal and the direction towards the viewer, (..., 3).
+
+    Returns
+    -------
+    ndarray
+        S in m⁻² sr⁻¹, (..., channels).
+
+    References
+    ----------
+    H. W. Jensen et al., SIGGRAPH 2001, Eq. 5 (the Fresnel transmission at both ends).
+    """
     if isinstance(model, str):
         if model not in MODELS:
             raise ScatterLabError(f"unknown BSSRDF model {model!r}; choose one of {', '.join(MODELS)}")

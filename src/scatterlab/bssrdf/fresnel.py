@@ -19,6 +19,22 @@ def fresnel_reflectance(cos_incident: np.ndarray, eta: float) -> np.ndarray:
     """Unpolarised reflectance of a smooth interface; ``eta`` = n_transmitted / n_incident.
 
     Exact Fresnel equations (average of s and p); 1 under total internal reflection.
+
+    Parameters
+    ----------
+    cos_incident : array_like
+        Cosine of the angle of incidence.
+    eta : float
+        n_transmitted / n_incident.
+
+    Returns
+    -------
+    ndarray
+        The reflectance in [0, 1].
+
+    References
+    ----------
+    M. Born and E. Wolf, *Principles of Optics*, §1.5 (the Fresnel equations).
     """
     c = np.clip(np.abs(np.asarray(cos_incident, dtype=float)), 0.0, 1.0)
     sin2_t = (1.0 - c * c) / (eta * eta)
@@ -31,7 +47,20 @@ def fresnel_reflectance(cos_incident: np.ndarray, eta: float) -> np.ndarray:
 
 
 def fresnel_transmittance(cos_incident: np.ndarray, eta: float) -> np.ndarray:
-    """1 − reflectance; ``eta`` = n_transmitted / n_incident."""
+    """1 − reflectance; ``eta`` = n_transmitted / n_incident.
+
+    Parameters
+    ----------
+    cos_incident : array_like
+        Cosine of the angle of incidence.
+    eta : float
+        n_transmitted / n_incident.
+
+    Returns
+    -------
+    ndarray
+        The transmittance in [0, 1].
+    """
     return 1.0 - fresnel_reflectance(cos_incident, eta)
 
 
@@ -62,6 +91,24 @@ def fresnel_moment(eta: float, order: int, *, method: str = "fit") -> float:
 
     ``method="fit"`` uses their polynomial fits (DATA.md), ``"integral"`` integrates
     the exact Fresnel reflectance numerically.
+
+    Parameters
+    ----------
+    eta : float
+        Relative index.
+    order : {1, 2}
+        The moment n.
+    method : {"fit", "integral"}
+        Polynomial fit or numerical integration.
+
+    Returns
+    -------
+    float
+        Cₙ(η).
+
+    References
+    ----------
+    E. d'Eon and G. Irving, ACM TOG 30(4), 2011, Eq. 29 and its fits.
     """
     eta = finite_in_range("relative index of refraction", eta, 0.2, 5.0)
     if order not in (1, 2):
@@ -72,27 +119,109 @@ def fresnel_moment(eta: float, order: int, *, method: str = "fit") -> float:
 
 
 def c_phi(eta: float, method: str = "fit") -> float:
-    """C_φ(η) = ¼(1 − 2C₁(η))."""
+    """C_φ(η) = ¼(1 − 2C₁(η)).
+
+    Parameters
+    ----------
+    eta : float
+        Relative index.
+    method : {"fit", "integral"}
+        How C₁ is computed (:func:`fresnel_moment`).
+
+    Returns
+    -------
+    float
+        C_φ(η).
+
+    References
+    ----------
+    E. d'Eon, "A better dipole", 2012.
+    """
     return 0.25 * (1.0 - 2.0 * fresnel_moment(eta, 1, method=method))
 
 
 def c_e(eta: float, method: str = "fit") -> float:
-    """C_E(η) = ½(1 − 3C₂(η))."""
+    """C_E(η) = ½(1 − 3C₂(η)).
+
+    Parameters
+    ----------
+    eta : float
+        Relative index.
+    method : {"fit", "integral"}
+        How C₂ is computed (:func:`fresnel_moment`).
+
+    Returns
+    -------
+    float
+        C_E(η).
+
+    References
+    ----------
+    E. d'Eon, "A better dipole", 2012.
+    """
     return 0.5 * (1.0 - 3.0 * fresnel_moment(eta, 2, method=method))
 
 
 def boundary_a(eta: float, method: str = "fit") -> float:
-    """A(η) = (1 − C_E)/(2C_φ) = (1 + 3C₂)/(1 − 2C₁): the boundary mismatch term."""
+    """A(η) = (1 − C_E)/(2C_φ) = (1 + 3C₂)/(1 − 2C₁): the boundary mismatch term.
+
+    Parameters
+    ----------
+    eta : float
+        Relative index n_medium / n_outside.
+    method : {"fit", "integral"}
+        How the Fresnel moments are computed (:func:`fresnel_moment`).
+
+    Returns
+    -------
+    float
+        A(η).
+
+    References
+    ----------
+    E. d'Eon and G. Irving, "A quantized-diffusion model for rendering translucent materials",
+    ACM TOG 30(4), 2011, Eqs. 29–30.
+    """
     return (1.0 - c_e(eta, method)) / (2.0 * c_phi(eta, method))
 
 
 def diffuse_fresnel_reflectance_jensen(eta: float) -> float:
-    """F_dr = −1.440/η² + 0.710/η + 0.668 + 0.0636η (Jensen et al. 2001, Eq. 6; η > 1)."""
+    """F_dr = −1.440/η² + 0.710/η + 0.668 + 0.0636η (Jensen et al. 2001, Eq. 6; η > 1).
+
+    Parameters
+    ----------
+    eta : float
+        Relative index (> 1).
+
+    Returns
+    -------
+    float
+        F_dr.
+
+    References
+    ----------
+    H. W. Jensen et al., "A practical model for subsurface light transport", SIGGRAPH 2001, Eq. 6.
+    """
     eta = finite_in_range("relative index of refraction", eta, 1.0, 5.0)
     return -1.440 / eta**2 + 0.710 / eta + 0.668 + 0.0636 * eta
 
 
 def boundary_a_jensen(eta: float) -> float:
-    """A = (1 + F_dr)/(1 − F_dr) of the standard dipole."""
+    """A = (1 + F_dr)/(1 − F_dr) of the standard dipole.
+
+    Parameters
+    ----------
+    eta : float
+        Relative index n_medium / n_outside.
+
+    Returns
+    -------
+    float
+        A.
+
+    References
+    ----------
+    H. W. Jensen et al., SIGGRAPH 2001, Eq. 6 and the text after it.
+    """
     f_dr = diffuse_fresnel_reflectance_jensen(eta)
     return (1.0 + f_dr) / (1.0 - f_dr)

@@ -40,6 +40,20 @@ def total_diffuse_reflectance(model: str, m: Medium, *, incidence_deg: float = 0
     At normal incidence every model's profile is radially symmetric, so R_d = 2π² ∫ S_d(r) r² d(ln r)
     on one ray, all channels at once (what the albedo inversion tables need, fast); otherwise
     adaptive quadrature over rings.
+
+    Parameters
+    ----------
+    model : str
+        A model's name (:data:`~scatterlab.bssrdf.dipoles.MODELS`).
+    m : Medium
+        The medium.
+    incidence_deg : float
+        The light's angle from the normal.
+
+    Returns
+    -------
+    ndarray
+        R_d per channel.
     """
     if model not in MODELS:
         raise ScatterLabError(f"unknown BSSRDF model {model!r}; choose one of {', '.join(MODELS)}")

@@ -31,7 +31,18 @@ DEGREES = (1, 2, 3)
 
 
 def reference_xyz(chart: str = REFERENCE_CHART) -> tuple[np.ndarray, np.ndarray]:
-    """(24 × 3 XYZ of the chart's patches, Y of white ≈ 0.9; the illuminant's xy) from colour-science."""
+    """(24 × 3 XYZ of the chart's patches, Y of white ≈ 0.9; the illuminant's xy) from colour-science.
+
+    Parameters
+    ----------
+    chart : str
+        A colour-science ColorChecker name.
+
+    Returns
+    -------
+    tuple of ndarray
+        The patches' XYZ (24, 3) and the illuminant's xy (2,).
+    """
     import colour
 
     data = colour.CCS_COLOURCHECKERS[chart]
@@ -40,7 +51,25 @@ def reference_xyz(chart: str = REFERENCE_CHART) -> tuple[np.ndarray, np.ndarray]
 
 
 def delta_e00(xyz_a: np.ndarray, xyz_b: np.ndarray, white_xy: np.ndarray) -> np.ndarray:
-    """CIEDE2000 between two sets of XYZ under one white."""
+    """CIEDE2000 between two sets of XYZ under one white.
+
+    Parameters
+    ----------
+    xyz_a, xyz_b : array_like
+        CIE XYZ, (..., 3).
+    white_xy : array_like
+        The white's xy chromaticity.
+
+    Returns
+    -------
+    ndarray
+        ΔE₀₀, (...,).
+
+    References
+    ----------
+    G. Sharma, W. Wu and E. N. Dalal, "The CIEDE2000 color-difference formula", Color Research &
+    Application 30(1), 2005 (through colour-science).
+    """
     import colour
 
     lab = [colour.XYZ_to_Lab(x, white_xy) for x in (xyz_a, xyz_b)]
@@ -103,7 +132,29 @@ def _check_patches(rgb: np.ndarray, what: str) -> np.ndarray:
 def calibrate(camera_rgb: np.ndarray, *, degree: int = 2, reference: np.ndarray | None = None,
               white_xy: np.ndarray | None = None) -> Calibration:
     """Fit camera RGB → XYZ (D50) on the 24 patches; ``reference`` (24 × 3 XYZ, with ``white_xy``) overrides
-    colour-science's chart data."""
+    colour-science's chart data.
+
+    Parameters
+    ----------
+    camera_rgb : array_like
+        Linear camera RGB of the 24 patches, (24, 3).
+    degree : int
+        Polynomial degree of the root-polynomial fit (1: a 3 × 3 matrix).
+    reference : array_like, optional
+        The patches' XYZ, (24, 3).
+    white_xy : array_like, optional
+        The reference's white (required with ``reference``).
+
+    Returns
+    -------
+    Calibration
+        The fit and its ΔE00 per patch (with leave-one-out residuals).
+
+    References
+    ----------
+    G. D. Finlayson, M. Mackiewicz and A. Hurlbert, "Color correction using root-polynomial
+    regression", IEEE TIP 24(5), 2015.
+    """
     from scipy.optimize import minimize
 
     from colour.characterisation import matrix_colour_correction_Finlayson2015
@@ -133,7 +184,18 @@ def calibrate(camera_rgb: np.ndarray, *, degree: int = 2, reference: np.ndarray 
 
 
 def load_calibration(path: str | os.PathLike) -> Calibration:
-    """Read a calibration written by :meth:`Calibration.save`."""
+    """Read a calibration written by :meth:`Calibration.save`.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A calibration JSON file.
+
+    Returns
+    -------
+    Calibration
+        The calibration.
+    """
     from scatterlab.files import read_json
 
     data = read_json(path, "calibration")
@@ -151,7 +213,18 @@ def load_calibration(path: str | os.PathLike) -> Calibration:
 
 
 def load_patches(path: str | os.PathLike) -> np.ndarray:
-    """24 × 3 linear camera RGB from ``{"rgb": [[r, g, b], …]}`` JSON or a CSV of 24 rows (r, g, b)."""
+    """24 × 3 linear camera RGB from ``{"rgb": [[r, g, b], …]}`` JSON or a CSV of 24 rows (r, g, b).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A JSON or CSV file.
+
+    Returns
+    -------
+    ndarray
+        (24, 3) linear camera RGB.
+    """
     source = Path(path)
     if source.suffix.lower() == ".csv":
         try:
@@ -172,7 +245,20 @@ def load_patches(path: str | os.PathLike) -> np.ndarray:
 
 def sample_patches(image: np.ndarray, corners: np.ndarray) -> np.ndarray:
     """Per-patch medians (24 × 3) from an image of the chart and its four outer corners in pixels
-    (x right, y down; clockwise from dark skin's corner): a homography maps the 6 × 4 grid onto them."""
+    (x right, y down; clockwise from dark skin's corner): a homography maps the 6 × 4 grid onto them.
+
+    Parameters
+    ----------
+    image : array_like
+        A linear image of the chart, (H, W, 3).
+    corners : array_like
+        Its four outer corners, pixels, (4, 2).
+
+    Returns
+    -------
+    ndarray
+        (24, 3) medians.
+    """
     image = np.asarray(image, dtype=float)
     corners = np.asarray(corners, dtype=float)
     if corners.shape != (4, 2):
@@ -196,7 +282,18 @@ def sample_patches(image: np.ndarray, corners: np.ndarray) -> np.ndarray:
 
 def chart_transform(corners: np.ndarray):
     """The projective map from chart coordinates (columns 0–6 across, rows 0–4 down) to image pixels,
-    scikit-image's ``ProjectiveTransform`` through the four corners; degenerate corners are an error."""
+    scikit-image's ``ProjectiveTransform`` through the four corners; degenerate corners are an error.
+
+    Parameters
+    ----------
+    corners : array_like
+        The chart's four outer corners, pixels, (4, 2).
+
+    Returns
+    -------
+    skimage.transform.ProjectiveTransform
+        Chart coordinates → image pixels.
+    """
     from skimage.transform import ProjectiveTransform
 
     source = np.array([[0, 0], [GRID[0], 0], [GRID[0], GRID[1]], [0, GRID[1]]], dtype=float)
@@ -223,7 +320,26 @@ def _collinear(points: np.ndarray) -> bool:
 
 def plot_calibration(calibration: Calibration, camera_rgb: np.ndarray, path: str | os.PathLike, *,
                      reference: np.ndarray | None = None, overwrite: bool = False) -> Path:
-    """Chart swatches, each split: reference (left) | calibrated camera colour (right), with its ΔE00."""
+    """Chart swatches, each split: reference (left) | calibrated camera colour (right), with its ΔE00.
+
+    Parameters
+    ----------
+    calibration : Calibration
+        The fit.
+    camera_rgb : array_like
+        The patches' camera RGB, (24, 3).
+    path : str or PathLike
+        The PNG to write.
+    reference : array_like, optional
+        The patches' XYZ (colour-science's chart by default).
+    overwrite : bool
+        Replace an existing file.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     from scatterlab.color.display import working_to_srgb, xyz_to_working
     from scatterlab.plotting import pyplot, save_figure
 

@@ -47,7 +47,18 @@ class Exposure:
 
 
 def exif_exposure_time(path: str | os.PathLike) -> float | None:
-    """The EXIF ExposureTime of an image file in seconds, or None when it has none."""
+    """The EXIF ExposureTime of an image file in seconds, or None when it has none.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A JPEG or TIFF with EXIF data.
+
+    Returns
+    -------
+    float or None
+        The exposure time, s.
+    """
     from PIL import Image
 
     try:
@@ -65,7 +76,20 @@ def exif_exposure_time(path: str | os.PathLike) -> float | None:
 
 
 def read_exposure(path: str | os.PathLike, exposure_time_s: float | None = None) -> Exposure:
-    """Read an 8/16-bit or float RGB image; its exposure time given, or from EXIF."""
+    """Read an 8/16-bit or float RGB image; its exposure time given, or from EXIF.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        An 8/16-bit or float RGB image.
+    exposure_time_s : float, optional
+        The exposure time, s (read from EXIF when not given).
+
+    Returns
+    -------
+    Exposure
+        The pixel values in [0, 1] (as stored) and the exposure time.
+    """
     import imageio.v3 as iio
 
     source = Path(path)
@@ -109,7 +133,27 @@ def _srgb_response(levels: int = 256) -> np.ndarray:
 
 def merge_exposures(exposures: Sequence[Exposure], *, response: Response | np.ndarray = "linear",
                     noise_floor: float = 0.01, saturation: float = 0.99) -> HDRResult:
-    """Merge frames of one scene (same size, different exposure times) into relative radiance."""
+    """Merge frames of one scene (same size, different exposure times) into relative radiance.
+
+    Parameters
+    ----------
+    exposures : sequence of Exposure
+        Frames of one scene, one size, different exposure times.
+    response : {"linear", "debevec"} or array_like
+        The camera response: linear (raw or linear TIFF), recovered from the stack (Debevec), or given.
+    noise_floor, saturation : float
+        Pixel values below or above which a frame is not trusted.
+
+    Returns
+    -------
+    HDRResult
+        Relative radiance (H, W, 3) and the fractions of pixels dark or saturated in every frame.
+
+    References
+    ----------
+    P. E. Debevec and J. Malik, "Recovering high dynamic range radiance maps from photographs",
+    SIGGRAPH 1997 (through colour-hdri).
+    """
     import colour_hdri
 
     if len(exposures) < 1:

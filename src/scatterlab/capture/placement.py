@@ -56,7 +56,26 @@ class Triangulated:
 
 
 def triangulate(views: Sequence[PinholeCamera], pixels: Sequence[np.ndarray | None], *, outlier_px: float = 3.0) -> Triangulated:
-    """One marker from its pixel positions in each view (None where it is not seen)."""
+    """One marker from its pixel positions in each view (None where it is not seen).
+
+    Parameters
+    ----------
+    views : sequence of PinholeCamera
+        The calibrated cameras.
+    pixels : sequence of array_like or None
+        The marker's image position in each view (ScatterLab's pixel convention), or None.
+    outlier_px : float
+        Reprojection error above which a view is dropped.
+
+    Returns
+    -------
+    Triangulated
+        The position (m), its RMS reprojection error (px) and the views dropped.
+
+    References
+    ----------
+    R. Hartley and A. Zisserman, *Multiple View Geometry in Computer Vision*, 2nd ed., 2004, §12.2.
+    """
     seen = [i for i, p in enumerate(pixels) if p is not None]
     if len(seen) < 2:
         raise ScatterLabError(f"a marker needs two or more views, it is seen in {len(seen)}")
@@ -96,7 +115,26 @@ class RigidTransform:
 
 def fit_rigid(model: Mapping[str, np.ndarray], world: Mapping[str, np.ndarray], *, with_scale: bool = False) -> RigidTransform:
     """The rigid transform (rotation, translation, optionally a uniform scale) taking ``model`` markers onto
-    ``world`` ones, matched by name; at least three markers, not collinear."""
+    ``world`` ones, matched by name; at least three markers, not collinear.
+
+    Parameters
+    ----------
+    model : mapping of str to array_like
+        Markers in the object's model coordinates, m.
+    world : mapping of str to array_like
+        The same markers in the world, m.
+    with_scale : bool
+        Also fit one uniform scale.
+
+    Returns
+    -------
+    RigidTransform
+        Rotation, translation, scale and the residual of every marker.
+
+    References
+    ----------
+    W. Kabsch, Acta Cryst. A32, 1976; S. Umeyama, IEEE TPAMI 13(4), 1991.
+    """
     from scipy.spatial.transform import Rotation
 
     names = sorted(set(model) & set(world))

@@ -78,7 +78,18 @@ class MirrorBall:
 
 def level_camera(forward: np.ndarray) -> np.ndarray:
     """The camera-to-world rotation (columns: x right, y down, z forward) of a camera without roll looking
-    along ``forward`` in ScatterLab's z-up world."""
+    along ``forward`` in ScatterLab's z-up world.
+
+    Parameters
+    ----------
+    forward : array_like
+        The viewing direction in the world, (3,).
+
+    Returns
+    -------
+    ndarray
+        (3, 3) camera-to-world rotation.
+    """
     z = np.asarray(forward, dtype=float)
     z = z / np.linalg.norm(z)
     right = np.cross(z, [0.0, 0.0, 1.0])
@@ -89,7 +100,18 @@ def level_camera(forward: np.ndarray) -> np.ndarray:
 
 
 def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
-    """(x, y, r) of the circle through edge points (≥ 3, not collinear), scikit-image's least squares."""
+    """(x, y, r) of the circle through edge points (≥ 3, not collinear), scikit-image's least squares.
+
+    Parameters
+    ----------
+    points : array_like
+        Points on the outline, pixels, (n, 2).
+
+    Returns
+    -------
+    tuple of float
+        Centre x, y and radius, pixels.
+    """
     from skimage.measure import CircleModel
 
     points = np.asarray(points, dtype=float)
@@ -141,7 +163,24 @@ def _mitsuba_folder() -> Path:
 
 def conductor_reflectance(cos_theta: np.ndarray, index: np.ndarray) -> np.ndarray:
     """Unpolarised Fresnel reflectance of a conductor of complex index n + ik (per channel) in air,
-    (…,) cosines → (…, 3) (Born & Wolf; the mean of the s and p reflectances)."""
+    (…,) cosines → (…, 3) (Born & Wolf; the mean of the s and p reflectances).
+
+    Parameters
+    ----------
+    cos_theta : array_like
+        Cosines of the angle of incidence, (...,).
+    index : array_like
+        Complex index n + ik per channel, (3,).
+
+    Returns
+    -------
+    ndarray
+        The reflectance, (..., 3).
+
+    References
+    ----------
+    M. Born and E. Wolf, *Principles of Optics*, §14.2 (metals).
+    """
     cos = np.clip(np.asarray(cos_theta, dtype=float), 0.0, 1.0)[..., None]
     eta = np.asarray(index, dtype=complex)
     sin2 = 1.0 - cos**2
@@ -152,7 +191,18 @@ def conductor_reflectance(cos_theta: np.ndarray, index: np.ndarray) -> np.ndarra
 
 
 def map_directions(width: int) -> np.ndarray:
-    """Unit directions (width/2, width, 3) of a latitude–longitude map's pixel centres in its own frame."""
+    """Unit directions (width/2, width, 3) of a latitude–longitude map's pixel centres in its own frame.
+
+    Parameters
+    ----------
+    width : int
+        The map's width (even); its height is width/2.
+
+    Returns
+    -------
+    ndarray
+        (width/2, width, 3) unit directions.
+    """
     height = width // 2
     theta = (np.arange(height) + 0.5) / height * np.pi
     phi = (np.arange(width) + 0.5) / width * 2 * np.pi
@@ -161,7 +211,18 @@ def map_directions(width: int) -> np.ndarray:
 
 
 def solid_angles(width: int) -> np.ndarray:
-    """Solid angle (sr) of each pixel of a latitude–longitude map (height width/2)."""
+    """Solid angle (sr) of each pixel of a latitude–longitude map (height width/2).
+
+    Parameters
+    ----------
+    width : int
+        The map's width (even).
+
+    Returns
+    -------
+    ndarray
+        (width/2, width) solid angles, sr; they sum to 4π.
+    """
     height = width // 2
     edges = np.linspace(0, np.pi, height + 1)
     band = (np.cos(edges[:-1]) - np.cos(edges[1:])) * (2 * np.pi / width)
@@ -194,7 +255,37 @@ def _normals(l_cam: np.ndarray, ball: MirrorBall, model: str, iterations: int = 
 def unwrap(photo: np.ndarray, camera: PinholeCamera, ball: MirrorBall, *, width: int = 1024, model: Model = "exact",
            metal: str | None = "chrome", metal_index_rgb: np.ndarray | None = None,
            camera_to_world: np.ndarray | None = None) -> UnwrappedProbe:
-    """Unwrap a linear probe photograph (H, W, 3) into a latitude–longitude map ``width`` × ``width/2``."""
+    """Unwrap a linear probe photograph (H, W, 3) into a latitude–longitude map ``width`` × ``width/2``.
+
+    Parameters
+    ----------
+    photo : array_like
+        The linear photograph, (H, W, 3).
+    camera : PinholeCamera
+        Its camera (image size H × W).
+    ball : MirrorBall
+        The ball in the camera's frame.
+    width : int
+        The map's width (even), pixels.
+    model : {"exact", "pinhole", "orthographic"}
+        How the reflection point is found.
+    metal : str, optional
+        The ball's metal (its Fresnel reflectance is divided out); None: keep the photographed values.
+    metal_index_rgb : array_like, optional
+        The metal's complex index per channel, instead of ``metal``.
+    camera_to_world : array_like, optional
+        The camera's pose (:func:`level_camera`), for a map in the world's frame.
+
+    Returns
+    -------
+    UnwrappedProbe
+        The map (width/2, width, 3) and its validity weight.
+
+    References
+    ----------
+    P. Debevec, "Rendering synthetic objects into real scenes", SIGGRAPH 1998 (light probes); the
+    thesis, paper II §3.H.
+    """
     from scipy.ndimage import map_coordinates
 
     photo = np.asarray(photo, dtype=float)
@@ -242,7 +333,18 @@ def unwrap(photo: np.ndarray, camera: PinholeCamera, ball: MirrorBall, *, width:
 
 def merge_views(views: Sequence[UnwrappedProbe]) -> UnwrappedProbe:
     """Several unwrapped views (in one world frame) averaged with their validity weights (grazing views count
-    less); the merged weight is the best view's."""
+    less); the merged weight is the best view's.
+
+    Parameters
+    ----------
+    views : sequence of UnwrappedProbe
+        Maps of one size in one frame.
+
+    Returns
+    -------
+    UnwrappedProbe
+        The weighted mean map and the best view's weight.
+    """
     if not views:
         raise ScatterLabError("give at least one unwrapped view")
     shapes = {v.image.shape for v in views}

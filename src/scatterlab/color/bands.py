@@ -28,6 +28,21 @@ def cmf_weights(wavelength_nm: np.ndarray) -> np.ndarray:
 
     The 5 nm dataset (390–830 nm) is interpolated to the grid by colour-science;
     outside its domain its end values are held constant (they are ~1e-3 of the peak).
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Wavelengths in nm, (N,).
+
+    Returns
+    -------
+    ndarray
+        The r̄, ḡ, b̄ values, (N, 3).
+
+    References
+    ----------
+    W. S. Stiles and J. M. Burch, "N.P.L. colour-matching investigation: final report (1958)",
+    Optica Acta 6 (1959), through colour-science's ``MSDS_CMFS``.
     """
     wl = positive_array("wavelength_nm", wavelength_nm)
     return np.atleast_2d(np.asarray(_cmfs()[wl.ravel()], dtype=float))
@@ -39,6 +54,22 @@ def band_average(spectrum: np.ndarray, wavelength_nm: np.ndarray) -> np.ndarray:
     ``RGB_c = Σ_λ w_c(λ) f(λ) / Σ_λ w_c(λ)`` (thesis paper I, §4; DESIGN.md), so a
     constant spectrum gives the same constant in every channel. Weights keep their
     sign (the r̄ function is negative in the blue-green). Returns shape ``(..., 3)``.
+
+    Parameters
+    ----------
+    spectrum : array_like
+        Values on the wavelength grid along the last axis, (..., N).
+    wavelength_nm : array_like
+        The grid in nm, (N,).
+
+    Returns
+    -------
+    ndarray
+        The band averages, (..., 3).
+
+    References
+    ----------
+    The thesis, paper I (an appearance model of unfiltered apple juice for progressive rendering), §4.
     """
     values = np.asarray(spectrum, dtype=float)
     weights = cmf_weights(wavelength_nm)
@@ -55,6 +86,20 @@ def spectrum_to_rgb(spectrum: np.ndarray, wavelength_nm: np.ndarray, quantity: Q
 
     ``coefficient`` (σs, σa, σt …) clamps negatives to 0; ``asymmetry`` (g) clamps to
     [−1, 1]; ``index`` (η) is returned as averaged.
+
+    Parameters
+    ----------
+    spectrum : array_like
+        Values on the wavelength grid along the last axis, (..., N).
+    wavelength_nm : array_like
+        The grid in nm, (N,).
+    quantity : {"coefficient", "asymmetry", "index"}
+        What the spectrum is, which decides its physical range.
+
+    Returns
+    -------
+    ndarray
+        The band averages, clamped, (..., 3).
     """
     rgb = band_average(spectrum, wavelength_nm)
     if quantity == "coefficient":

@@ -29,7 +29,13 @@ def _working_to_xyz_matrix() -> np.ndarray:
 
 
 def working_white_xy() -> np.ndarray:
-    """Chromaticity of the working white (1, 1, 1): the equal-energy spectrum under these CMFs."""
+    """Chromaticity of the working white (1, 1, 1): the equal-energy spectrum under these CMFs.
+
+    Returns
+    -------
+    ndarray
+        The xy chromaticity, (2,).
+    """
     import colour
 
     return colour.XYZ_to_xy(np.asarray(_working_to_xyz_matrix()).sum(axis=1))
@@ -44,14 +50,46 @@ def _bradford(xyz: np.ndarray, source_xy: np.ndarray, target_xy: np.ndarray) -> 
 
 def working_to_xyz(rgb: np.ndarray, *, white_xy: np.ndarray | None = None) -> np.ndarray:
     """CIE 1964 10° XYZ of linear working-space RGB (``(..., 3)``); white → Y = 1. With ``white_xy``
-    (e.g. D50's) the XYZ are then adapted from the working white to that white (Bradford)."""
+    (e.g. D50's) the XYZ are then adapted from the working white to that white (Bradford).
+
+    Parameters
+    ----------
+    rgb : array_like
+        Linear working-space RGB, (..., 3).
+    white_xy : array_like, optional
+        A white to adapt to (xy chromaticity).
+
+    Returns
+    -------
+    ndarray
+        CIE XYZ, (..., 3).
+
+    References
+    ----------
+    CIE 015:2018, *Colorimetry*, 4th ed. (the 1964 10° standard observer); K. M. Lam, "Metamerism and
+    colour constancy", PhD thesis, University of Bradford, 1985 (the Bradford adaptation), both through
+    colour-science.
+    """
     xyz = np.asarray(rgb, dtype=float) @ _working_to_xyz_matrix().T
     return xyz if white_xy is None else _bradford(xyz, working_white_xy(), white_xy)
 
 
 def xyz_to_working(xyz: np.ndarray, *, white_xy: np.ndarray | None = None) -> np.ndarray:
     """Linear working RGB of CIE XYZ (``(..., 3)``); with ``white_xy`` (e.g. D50's) the XYZ are first
-    adapted from that white to the working white (Bradford), so that white maps to (Y, Y, Y)."""
+    adapted from that white to the working white (Bradford), so that white maps to (Y, Y, Y).
+
+    Parameters
+    ----------
+    xyz : array_like
+        CIE XYZ, (..., 3).
+    white_xy : array_like, optional
+        The white the XYZ are relative to (xy chromaticity).
+
+    Returns
+    -------
+    ndarray
+        Linear working-space RGB, (..., 3).
+    """
     xyz = np.asarray(xyz, dtype=float)
     if white_xy is not None:
         xyz = _bradford(xyz, white_xy, working_white_xy())
@@ -65,6 +103,24 @@ def working_to_srgb(rgb: np.ndarray, *, encode: bool = True, clip: bool = True) 
     2 % of E = (⅓, ⅓) with these CMFs) is adapted to sRGB's D65 with the Bradford
     transform (colour-science), so working white displays as sRGB white. ``encode``
     applies the sRGB transfer function; ``clip`` limits the result to [0, 1].
+
+    Parameters
+    ----------
+    rgb : array_like
+        Linear working-space RGB, (..., 3).
+    encode : bool
+        Apply the sRGB transfer function (display values) or keep linear sRGB.
+    clip : bool
+        Limit the result to [0, 1].
+
+    Returns
+    -------
+    ndarray
+        sRGB, (..., 3).
+
+    References
+    ----------
+    IEC 61966-2-1:1999 (sRGB); the Bradford chromatic adaptation through colour-science.
     """
     import colour
 
@@ -83,7 +139,20 @@ def working_to_srgb(rgb: np.ndarray, *, encode: bool = True, clip: bool = True) 
 
 
 def srgb_to_working(srgb: np.ndarray, *, encoded: bool = True) -> np.ndarray:
-    """Inverse of :func:`working_to_srgb` (without clipping): display sRGB → linear working RGB."""
+    """Inverse of :func:`working_to_srgb` (without clipping): display sRGB → linear working RGB.
+
+    Parameters
+    ----------
+    srgb : array_like
+        sRGB values, (..., 3).
+    encoded : bool
+        Whether the values carry the sRGB transfer function (display values) or are linear.
+
+    Returns
+    -------
+    ndarray
+        Linear working-space RGB, (..., 3).
+    """
     import colour
 
     linear = colour.cctf_decoding(np.asarray(srgb, dtype=float), function="sRGB") if encoded else np.asarray(srgb, float)

@@ -17,6 +17,20 @@ def wavelength_grid(
 ) -> np.ndarray:
     """Evenly spaced wavelengths from ``start_nm`` to ``stop_nm`` inclusive.
 
+    Parameters
+    ----------
+    start_nm, stop_nm : float
+        The first and last wavelengths, nm.
+    step_nm : float
+        The spacing, nm; ``stop_nm − start_nm`` must be a whole number of steps.
+
+    Returns
+    -------
+    ndarray
+        The wavelengths, nm.
+
+    Examples
+    --------
     >>> wavelength_grid(400, 500, 50).tolist()
     [400.0, 450.0, 500.0]
     """
@@ -35,7 +49,18 @@ THESIS_WAVELENGTHS_NM.setflags(write=False)
 
 
 def parse_wavelength_range(text: str) -> np.ndarray:
-    """Parse ``START:STOP:STEP`` (nm) into a grid, e.g. ``"400:700:10"``."""
+    """Parse ``START:STOP:STEP`` (nm) into a grid, e.g. ``"400:700:10"``.
+
+    Parameters
+    ----------
+    text : str
+        ``START:STOP:STEP`` in nm.
+
+    Returns
+    -------
+    ndarray
+        The wavelengths (:func:`wavelength_grid`), nm.
+    """
     parts = text.split(":")
     if len(parts) != 3:
         raise ScatterLabError(f"wavelengths must be START:STOP:STEP in nm (e.g. 375:775:25), got {text!r}")

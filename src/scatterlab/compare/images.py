@@ -22,6 +22,18 @@ def load_image(path: str | os.PathLike, *, assume: Encoding = "auto") -> np.ndar
     converted from sRGB primaries to the working space). ``linear`` takes the stored values
     as linear working-space RGB, as ScatterLab's EXRs are; ``srgb`` forces sRGB decoding.
     Values are not clipped; NaN or infinite pixels are an error.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        An EXR, HDR, PNG, JPEG or TIFF file.
+    assume : {"auto", "linear", "srgb"}
+        How the stored values are encoded.
+
+    Returns
+    -------
+    ndarray
+        float32, (H, W, 3).
     """
     source = Path(path)
     if not source.is_file():

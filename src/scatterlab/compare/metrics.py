@@ -72,7 +72,22 @@ METRICS: dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray], float]] = {
 
 def compare(reference: np.ndarray, test: np.ndarray, region: Region | None = None,
             metrics: tuple[str, ...] = ("rmse", "ssim", "flip", "de2000")) -> dict[str, float]:
-    """The requested metrics over ``region``, plus the number of pixels it holds."""
+    """The requested metrics over ``region``, plus the number of pixels it holds.
+
+    Parameters
+    ----------
+    reference, test : array_like
+        Linear RGB images of one size, (H, W, 3).
+    region : Region, optional
+        The pixels compared (all by default).
+    metrics : tuple of str
+        Names from :data:`~scatterlab.compare.metrics.METRICS`.
+
+    Returns
+    -------
+    dict
+        Each metric's value, and ``pixels``.
+    """
     reference, test = np.asarray(reference, np.float64), np.asarray(test, np.float64)
     _check(reference, test)
     unknown = [m for m in metrics if m not in METRICS]
@@ -86,7 +101,20 @@ def compare(reference: np.ndarray, test: np.ndarray, region: Region | None = Non
 
 def exposure_scale(rendering: np.ndarray, reference: np.ndarray, region: Region | None = None) -> float:
     """Scale s minimising ‖s · rendering − reference‖² over the region (the thesis scales the
-    light by a reference/rendering ratio; least squares is that ratio, noise-weighted)."""
+    light by a reference/rendering ratio; least squares is that ratio, noise-weighted).
+
+    Parameters
+    ----------
+    rendering, reference : array_like
+        Linear RGB images of one size, (H, W, 3).
+    region : Region, optional
+        The pixels used (all by default).
+
+    Returns
+    -------
+    float
+        s = Σ r·p / Σ r² over the region.
+    """
     rendering, reference = np.asarray(rendering, np.float64), np.asarray(reference, np.float64)
     _check(reference, rendering)
     mask = (region or Region()).select(reference.shape)

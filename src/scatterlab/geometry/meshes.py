@@ -85,6 +85,18 @@ def revolve(parts: Sequence[np.ndarray], segments: int = 128) -> TriangleMesh:
     separate normals). The surface faces to the right of the direction of travel in
     the (r, z) half-plane, so a profile that runs anticlockwise around a solid's
     cross-section gives outward normals. Points with r = 0 lie on the axis.
+
+    Parameters
+    ----------
+    parts : sequence of array_like
+        Polylines of (r, z) points, (n, 2) each, r ≥ 0.
+    segments : int
+        Segments around the axis.
+
+    Returns
+    -------
+    TriangleMesh
+        The closed (where the profile is) surface with its normals.
     """
     if segments < 3:
         raise ScatterLabError(f"a surface of revolution needs at least 3 segments, got {segments}")

@@ -11,7 +11,18 @@ from scatterlab.materials.recipe import load_recipe
 
 
 def get_liquid(name: str) -> LiquidModel:
-    """A built-in liquid (``juice``, ``milk``, …) or the liquid of a recipe file (``*.json``)."""
+    """A built-in liquid (``juice``, ``milk``, …) or the liquid of a recipe file (``*.json``).
+
+    Parameters
+    ----------
+    name : str
+        A liquid's name or a recipe's path.
+
+    Returns
+    -------
+    LiquidModel
+        Its parameters, their ranges and its optics function.
+    """
     if str(name).lower().endswith(".json"):
         return load_recipe(name)
     return built_in(name)

@@ -133,6 +133,33 @@ def apple_juice_optics(
 ) -> SpectralOptics:
     """Spectral σs, σa, g and η of cloudy apple juice; ``.to_rgb()`` gives RGB values.
 
+    Parameters
+    ----------
+    concentration_g_per_l : float
+        Cloud particles (pectin, proteins, cell-wall fragments), g/l.
+    storage_days : float
+        Days the apples were stored before pressing (the thesis' 4 to 27.5).
+    peeled : bool
+        Juice of peeled apples.
+    soluble_solids_g_per_dl : float
+        Sugars and acids dissolved in the host, g/dl.
+    wavelength_nm : array_like
+        Wavelengths, nm.
+    host_absorption : {"separate", "full"}
+        How the host's absorption enters the Mie computation.
+
+    Returns
+    -------
+    SpectralOptics
+        σs, σa (m⁻¹), g and η per wavelength.
+
+    References
+    ----------
+    The thesis, paper I (the cloudy apple juice model) and its Table 1 (host absorption, after
+    Beveridge et al. 1986, Fig. 4A, [BFH86] in the paper).
+
+    Examples
+    --------
     >>> juice = apple_juice_optics(0.5, 4)
     >>> juice.to_rgb().sigma_s_per_m.shape
     (3,)

@@ -168,7 +168,13 @@ def registry() -> dict[str, LiquidModel]:
 
 
 def names() -> tuple[str, ...]:
-    """Names of the built-in liquids (CLI choices, the viewer's menu)."""
+    """Names of the built-in liquids (CLI choices, the viewer's menu).
+
+    Returns
+    -------
+    tuple of str
+        The names, in the registry's order.
+    """
     return tuple(registry())
 
 

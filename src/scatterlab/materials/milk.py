@@ -125,6 +125,31 @@ def milk_optics(fat_percent: float = 3.5, protein_percent: float = 3.4, homogeni
                 host_absorption: HostAbsorption = "separate") -> SpectralOptics:
     """Spectral σs, σa, g and η of milk (Frisvad et al. 2007).
 
+    Parameters
+    ----------
+    fat_percent : float
+        Fat content, wt-%.
+    protein_percent : float
+        Protein content, wt-% (casein micelles and whey).
+    homogenisation_mpa : float
+        Homogenisation pressure, MPa (smaller fat globules at higher pressure).
+    wavelength_nm : array_like
+        Wavelengths, nm.
+    host_absorption : {"separate", "full"}
+        How the host's absorption enters the Mie computation.
+
+    Returns
+    -------
+    SpectralOptics
+        σs, σa (m⁻¹), g and η per wavelength.
+
+    References
+    ----------
+    J. R. Frisvad, N. J. Christensen and H. W. Jensen, "Computing the scattering properties of
+    participating media using Lorenz–Mie theory", ACM TOG 26(3), 2007, §6 (milk).
+
+    Examples
+    --------
     >>> milk = milk_optics(3.5, 3.4)
     >>> bool(milk.to_rgb().sigma_s_per_m[2] > milk.to_rgb().sigma_s_per_m[0])
     True

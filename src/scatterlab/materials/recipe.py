@@ -165,7 +165,18 @@ def _sizes(fields: _Fields, key: str, volume_fraction: float):
 
 
 def load_recipe(path: str | Path) -> LiquidModel:
-    """The liquid a recipe file describes (cached per file and modification time)."""
+    """The liquid a recipe file describes (cached per file and modification time).
+
+    Parameters
+    ----------
+    path : str or Path
+        A recipe JSON file (docs/liquids.md).
+
+    Returns
+    -------
+    LiquidModel
+        The liquid it describes, validated.
+    """
     source = Path(path)
     try:
         stamp = source.stat().st_mtime_ns

@@ -79,7 +79,24 @@ class SpectralOptics:
 
 
 def host_absorption_per_m(host_index: np.ndarray, wavelength_nm: np.ndarray) -> np.ndarray:
-    """Absorption coefficient 4π n″/λ₀ of the host, in m⁻¹ (Frisvad et al. 2007, Eq. 4)."""
+    """Absorption coefficient 4π n″/λ₀ of the host, in m⁻¹ (Frisvad et al. 2007, Eq. 4).
+
+    Parameters
+    ----------
+    host_index : array_like
+        Complex index per wavelength.
+    wavelength_nm : array_like
+        Wavelengths in nm.
+
+    Returns
+    -------
+    ndarray
+        σa of the host, m⁻¹.
+
+    References
+    ----------
+    J. R. Frisvad, N. J. Christensen and H. W. Jensen, ACM TOG 26(3), 2007, Eq. 4.
+    """
     return 4.0 * np.pi * np.asarray(host_index).imag / (np.asarray(wavelength_nm, dtype=float) * 1e-9)
 
 
@@ -96,6 +113,29 @@ def bulk_optical_properties(
     σt = 4πn″_host/λ₀ + Σ ∫ C_ext N dr, σs = Σ ∫ C_sca N dr, σa = σt − σs and
     g = Σ ∫ g C_sca N dr / σs. The real bulk index is the volume-weighted mean of the
     real parts of host and particles (a dilute-suspension mixing rule).
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Wavelengths in nm, (N,).
+    host_index : complex or array_like
+        The host's complex index n′ + i n″ (scalar or per wavelength).
+    components : sequence of ParticleComponent
+        The particle kinds: their complex indices and number-density size distributions.
+    host_absorption : {"separate", "full"}
+        How the host's absorption enters (:func:`~scatterlab.optics.mie.sphere_cross_sections`).
+    parameters : dict, optional
+        The production parameters, kept with the result for its provenance.
+
+    Returns
+    -------
+    SpectralOptics
+        σs, σa (m⁻¹), g and η per wavelength.
+
+    References
+    ----------
+    J. R. Frisvad, N. J. Christensen and H. W. Jensen, "Computing the scattering properties of
+    participating media using Lorenz–Mie theory", ACM TOG 26(3), 2007, Eqs. 18–21.
     """
     wl = positive_array("wavelength_nm", wavelength_nm).ravel()
     n_host = np.broadcast_to(np.asarray(host_index, dtype=complex), wl.shape)

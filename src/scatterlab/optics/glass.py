@@ -21,5 +21,20 @@ DRINKING_GLASS_ABSORPTION_SCALE = 8.0
 
 
 def nk5_index(wavelength_nm: np.ndarray) -> np.ndarray:
-    """Real refractive index of Schott N-K5 crown glass (Sellmeier, data-sheet coefficients)."""
+    """Real refractive index of Schott N-K5 crown glass (Sellmeier, data-sheet coefficients).
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Wavelengths in nm.
+
+    Returns
+    -------
+    ndarray
+        The real index.
+
+    References
+    ----------
+    SCHOTT optical glass data sheet, N-K5 (Sellmeier coefficients B₁–₃, C₁–₃).
+    """
     return NK5_DISPERSION(wavelength_nm)

@@ -68,6 +68,30 @@ def sphere_cross_sections(
     With ``"separate"`` the host is taken as lossless (its n″ is ignored here and
     added by the caller as 4πn″/λ₀); with ``"full"`` the complex host index enters
     the Mie coefficients (Frisvad et al. 2007).
+
+    Parameters
+    ----------
+    particle_index : array_like
+        Complex index of the particles per wavelength (or a scalar).
+    host_index : array_like
+        Complex index of the host per wavelength (or a scalar).
+    radius_m : array_like
+        Sphere radii, m.
+    wavelength_nm : array_like
+        Vacuum wavelengths, nm.
+    host_absorption : {"separate", "full"}
+        Whether the host's absorption is left to the caller or enters the Mie coefficients.
+
+    Returns
+    -------
+    SphereCrossSections
+        C_ext and C_sca (m²) and g, each (wavelengths, radii).
+
+    References
+    ----------
+    C. F. Bohren and D. R. Huffman, *Absorption and Scattering of Light by Small Particles*, 1983;
+    J. R. Frisvad, N. J. Christensen and H. W. Jensen, ACM TOG 26(3), 2007 (absorbing host);
+    efficiencies from miepython.
     """
     wl = positive_array("wavelength_nm", wavelength_nm).ravel()
     r = positive_array("particle radius", radius_m).ravel()

@@ -64,14 +64,46 @@ def _volume_fraction(value: float) -> float:
 
 
 def monodisperse(diameter_m: float, volume_fraction: float) -> SizeDistribution:
-    """Identical spheres of diameter ``diameter_m`` filling ``volume_fraction``."""
+    """Identical spheres of diameter ``diameter_m`` filling ``volume_fraction``.
+
+    Parameters
+    ----------
+    diameter_m : float
+        The spheres' diameter, m.
+    volume_fraction : float
+        The fraction of the volume they fill.
+
+    Returns
+    -------
+    SizeDistribution
+        One bin.
+    """
     d = finite_in_range("diameter", diameter_m, 0.0, low_open=True, unit="m")
     phi = _volume_fraction(volume_fraction)
     return SizeDistribution(np.array([d / 2]), np.array([phi / sphere_volume(d / 2)]))
 
 
 def from_volume_weights(diameter_m: np.ndarray, volume_weights: np.ndarray, volume_fraction: float) -> SizeDistribution:
-    """Tabulated volume-weighted distribution (DATA.md): Nᵢ = φ wᵢ / (Σw · (4/3)π rᵢ³)."""
+    """Tabulated volume-weighted distribution (DATA.md): Nᵢ = φ wᵢ / (Σw · (4/3)π rᵢ³).
+
+    Parameters
+    ----------
+    diameter_m : array_like
+        Bin diameters, m.
+    volume_weights : array_like
+        Relative particle volume per bin (≥ 0), as particle-sizer data give it.
+    volume_fraction : float
+        The fraction of the volume the particles fill.
+
+    Returns
+    -------
+    SizeDistribution
+        Number densities per bin, m⁻³.
+
+    References
+    ----------
+    ``shared/reference/DATA.md`` (the measured size distributions).
+    """
     d = positive_array("diameters", diameter_m).ravel()
     w = positive_array("volume weights", volume_weights, allow_zero=True).ravel()
     if d.shape != w.shape or w.sum() <= 0:
@@ -81,7 +113,22 @@ def from_volume_weights(diameter_m: np.ndarray, volume_weights: np.ndarray, volu
 
 
 def from_number_weights(diameter_m: np.ndarray, number_weights: np.ndarray, volume_fraction: float) -> SizeDistribution:
-    """Tabulated number-weighted distribution scaled to fill ``volume_fraction``."""
+    """Tabulated number-weighted distribution scaled to fill ``volume_fraction``.
+
+    Parameters
+    ----------
+    diameter_m : array_like
+        Bin diameters, m.
+    number_weights : array_like
+        Relative numbers of particles per bin (≥ 0).
+    volume_fraction : float
+        The fraction of the volume the particles fill.
+
+    Returns
+    -------
+    SizeDistribution
+        Number densities per bin, m⁻³.
+    """
     d = positive_array("diameters", diameter_m).ravel()
     w = positive_array("number weights", number_weights, allow_zero=True).ravel()
     if d.shape != w.shape or w.sum() <= 0:
@@ -103,6 +150,24 @@ def lognormal(
     The count median diameter is ``median_diameter_m`` and ln D has standard deviation
     ln(``geometric_std``); bins cover ± ``span_sigmas`` standard deviations and are
     weighted by the density at their centre (midpoint rule in ln D).
+
+    Parameters
+    ----------
+    median_diameter_m : float
+        The count median diameter, m.
+    geometric_std : float
+        The geometric standard deviation (> 1).
+    volume_fraction : float
+        The fraction of the volume the particles fill.
+    bins : int
+        Number of bins.
+    span_sigmas : float
+        Half-width of the grid in standard deviations of ln D.
+
+    Returns
+    -------
+    SizeDistribution
+        Number densities per bin, m⁻³.
     """
     d50 = finite_in_range("median diameter", median_diameter_m, 0.0, low_open=True, unit="m")
     s = finite_in_range("geometric standard deviation", geometric_std, 1.0, 10.0, low_open=True)

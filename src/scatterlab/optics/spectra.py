@@ -34,7 +34,22 @@ class TabulatedSpectrum:
 
 
 def tabulated(name: str, wavelength_nm: object, values: object) -> TabulatedSpectrum:
-    """Build a :class:`TabulatedSpectrum` from increasing wavelengths and positive values."""
+    """Build a :class:`TabulatedSpectrum` from increasing wavelengths and positive values.
+
+    Parameters
+    ----------
+    name : str
+        What the spectrum is (for errors and plots).
+    wavelength_nm : array_like
+        Strictly increasing wavelengths, nm.
+    values : array_like
+        Positive values at those wavelengths.
+
+    Returns
+    -------
+    TabulatedSpectrum
+        The spectrum, interpolated linearly between its samples.
+    """
     wl = positive_array(f"{name} wavelengths", wavelength_nm)
     v = positive_array(f"{name} values", values)
     if wl.shape != v.shape or wl.ndim != 1 or np.any(np.diff(wl) <= 0):

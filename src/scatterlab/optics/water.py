@@ -26,10 +26,42 @@ WATER_IMAGINARY = tabulated(
 
 
 def water_index_real(wavelength_nm: np.ndarray) -> np.ndarray:
-    """Real part n′ of water's index at 20 °C (Daimon & Masumura 2007, Sellmeier form)."""
+    """Real part n′ of water's index at 20 °C (Daimon & Masumura 2007, Sellmeier form).
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Wavelengths in nm.
+
+    Returns
+    -------
+    ndarray
+        The real index n′.
+
+    References
+    ----------
+    M. Daimon and A. Masumura, "Measurement of the refractive index of distilled water from the
+    near-infrared region to the ultraviolet region", Applied Optics 46(18), 2007.
+    """
     return WATER_DISPERSION(wavelength_nm)
 
 
 def water_index(wavelength_nm: np.ndarray) -> np.ndarray:
-    """Complex index n′ + i n″ of water (375–775 nm, where n″ is tabulated)."""
+    """Complex index n′ + i n″ of water (375–775 nm, where n″ is tabulated).
+
+    Parameters
+    ----------
+    wavelength_nm : array_like
+        Wavelengths in nm, within 375–775.
+
+    Returns
+    -------
+    ndarray
+        The complex index.
+
+    References
+    ----------
+    M. Daimon and A. Masumura, Applied Optics 46(18), 2007 (n′); R. M. Pope and E. S. Fry, Applied
+    Optics 36(33), 1997 (n″, through ``shared/reference/DATA.md``).
+    """
     return water_index_real(wavelength_nm) + 1j * WATER_IMAGINARY(wavelength_nm)
