@@ -139,3 +139,13 @@ def test_a_calibrated_camera_images_points_where_its_projection_says(tmp_path, c
     assert np.allclose(posed.principal_offset, camera.principal_offset) and posed.focal_length_mm == camera.focal_length_mm
     with pytest.raises(ScatterLabError, match="square pixels"):
         CameraSpec.from_calibration(np.diag([300.0, 310.0, 1.0]), R, t, width, height)
+
+
+def test_a_scene_pickles_for_another_process():
+    """The viewer's and the workers' processes receive descriptions through pickles; a liquid's model
+    (whose optics may be a closure) is looked up again on arrival, not pickled."""
+    import pickle
+
+    scene = LiquidGlassScene().with_liquid_model("milk").with_liquid(fat_percent=1.5)
+    again = pickle.loads(pickle.dumps(scene))
+    assert again == scene and again.liquid.liquid() is scene.liquid.liquid()

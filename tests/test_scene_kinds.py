@@ -177,3 +177,15 @@ def test_sweep_scene_takes_any_kind(cli, tmp_path):
     code, _, err = cli("sweep", "scene", "--scene", "tabletop", "--vary", "camera.zoom=1", "--executor", "serial",
                        "--out", str(tmp_path / "t"))
     assert code != 0 and "no field 'camera.zoom'" in err
+
+
+@pytest.mark.slow
+def test_render_scene_renders_any_kind_from_the_cli(cli, tmp_path):
+    path = save_scene(TabletopScene(objects=(TabletopObject(material="glass"),)), tmp_path / "table.json")
+    code, out, err = cli("render", "scene", str(path), "--spp", "4", "--width", "16", "--height", "12",
+                         "--out", str(tmp_path / "table.png"), "--quiet", "--json")
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["kind"] == "tabletop" and summary["spp"] == 4 and (tmp_path / "table.exr").is_file()
+    code, _, err = cli("render", "scene", "teapot", "--out", str(tmp_path / "x.png"))
+    assert code == 2 and "unknown scene 'teapot'" in err and "tabletop-trio" in err

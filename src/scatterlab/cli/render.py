@@ -1,5 +1,5 @@
 """``scatterlab render <liquid>`` (one command per registered liquid), ``render recipe``, ``render grid``
-and ``render juice-grid``: a glass of liquid, progressively."""
+and ``render juice-grid``: a glass of liquid, progressively; ``render scene``: any scene kind."""
 
 from __future__ import annotations
 
@@ -40,6 +40,29 @@ def register(groups: argparse._SubParsersAction) -> None:
     add_set_flag(grid)
     _add_grid_flags(grid)
     grid.set_defaults(run=run_grid)
+
+    from scatterlab.render.scenes.registry import SCENE_KINDS, presets
+
+    any_scene = commands.add_parser("scene", help="any scene kind: a built-in scene or a scene file",
+                                    description="Progressively render a built-in scene ("
+                                                f"{', '.join(presets())}) or a scene file of any kind "
+                                                f"({', '.join(SCENE_KINDS)}, docs/scenes.md) with the kind's "
+                                                "default options; writes FILE.png (sRGB) and FILE.exr (linear). "
+                                                "Ctrl-C stops and keeps what is rendered.")
+    any_scene.add_argument("name", metavar="NAME|FILE.json", help="a built-in scene or a scene file")
+    any_scene.add_argument("--spp", type=positive_int, default=None, metavar="N",
+                           help="samples per pixel (default 256 unless --time-limit is given)")
+    any_scene.add_argument("--time-limit", type=number(0, 1e7, low_open=True), metavar="S", help="stop after about S seconds")
+    any_scene.add_argument("--seed", type=integer(0), default=0, metavar="K", help="first random seed (default 0)")
+    any_scene.add_argument("--spp-per-pass", type=positive_int, default=4, metavar="N", help="samples per progressive pass")
+    any_scene.add_argument("--width", type=positive_int, default=320, metavar="W")
+    any_scene.add_argument("--height", type=positive_int, default=240, metavar="H")
+    any_scene.add_argument("--variant", choices=VARIANTS, help="Mitsuba variant (default: CUDA if present)")
+    any_scene.add_argument("--out", required=True, metavar="FILE.png|FILE.exr")
+    any_scene.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    any_scene.add_argument("--quiet", action="store_true", help="no progress bar")
+    any_scene.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    any_scene.set_defaults(run=run_scene)
 
     juice_grid = commands.add_parser("juice-grid", help="contact sheet over concentrations × storage periods (Fig. 3)",
                                      description="Render one small image per (concentration, storage period) and "
@@ -141,6 +164,29 @@ def run_liquid(args: argparse.Namespace) -> int:
     if args.json:
         json.dump({"spp": result.spp, "seconds": result.seconds, "samples_per_second": result.samples_per_second,
                    "interrupted": result.interrupted, "files": [str(f) for f in files]}, sys.stdout)
+        sys.stdout.write("\n")
+    return 130 if result.interrupted else 0
+
+
+def run_scene(args: argparse.Namespace) -> int:
+    from scatterlab.cli._rendering import render_and_write
+    from scatterlab.render.backend import mitsuba
+    from scatterlab.render.io import check_outputs
+    from scatterlab.render.scenes.registry import kind_of, read_scene
+
+    description = read_scene(args.name)
+    kind = kind_of(description)
+    check_outputs(args.out, overwrite=args.overwrite)
+    mitsuba(args.variant)
+    scene = kind.build(description, args.width, args.height)
+    rendered = render_and_write(scene, args, default_spp=256)
+    if rendered is None:
+        return 130
+    result, files = rendered
+    if args.json:
+        json.dump({"kind": kind.name, "spp": result.spp, "seconds": result.seconds,
+                   "samples_per_second": result.samples_per_second, "interrupted": result.interrupted,
+                   "files": [str(f) for f in files]}, sys.stdout)
         sys.stdout.write("\n")
     return 130 if result.interrupted else 0
 

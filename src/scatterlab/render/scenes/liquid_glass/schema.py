@@ -61,8 +61,14 @@ class LiquidSpec:
     fill_height_m: float = 0.07
 
     def __post_init__(self) -> None:
-        complete = get_liquid(self.model).validate(dict(self.values), "liquid")
-        object.__setattr__(self, "values", tuple(complete.items()))
+        liquid = get_liquid(self.model)  # looked up once: every later use asks the spec
+        object.__setattr__(self, "_liquid", liquid)
+        object.__setattr__(self, "values", tuple(liquid.validate(dict(self.values), "liquid").items()))
+
+    def __reduce__(self):
+        """Pickled as its fields (a recipe's model holds functions that do not pickle): the model is looked
+        up again where it is unpickled."""
+        return (type(self), (self.model, self.values, self.fill_height_m))
 
     @property
     def parameters(self) -> dict[str, float | bool]:
@@ -70,7 +76,7 @@ class LiquidSpec:
 
     def liquid(self):
         """The liquid model (:class:`~scatterlab.materials.LiquidModel`)."""
-        return get_liquid(self.model)
+        return self._liquid
 
     def with_values(self, **changes) -> LiquidSpec:
         """A copy with some parameter values changed (keys or CLI names; validated)."""
