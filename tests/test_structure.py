@@ -124,7 +124,7 @@ def test_every_cli_choice_list_is_its_registry():
     }
     for (path, flag), registry in expected.items():
         assert _choices(parser, path, flag) == tuple(registry), (path, flag)
-    for group, extra in (("optics", ("recipe", "mie")), ("render", ("recipe", "grid", "juice-grid")),
+    for group, extra in (("optics", ("recipe", "mie")), ("render", ("recipe", "grid", "juice-grid", "scene")),
                          ("fit", ("recipe",))):
         assert set(_choices(parser, (group,), "COMMAND")) == set(liquids()) | set(extra), group
 
