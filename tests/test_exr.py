@@ -41,3 +41,14 @@ def test_bad_files_and_arrays_are_clear_errors_and_nothing_is_overwritten(tmp_pa
         write_exr(tmp_path / "c.exr", np.zeros((2, 2, 3)))
     assert np.array_equal(read_exr(tmp_path / "c.exr"), np.ones((2, 2, 3), np.float32))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.exr", "junk.exr"]  # no temporary file left
+
+
+def test_the_size_comes_from_the_header(tmp_path):
+    from scatterlab.compare import image_size
+    from scatterlab.exr import exr_size
+
+    path = write_exr(tmp_path / "a.exr", np.zeros((5, 7, 3), np.float32))
+    assert exr_size(path) == (7, 5) == image_size(path)
+    (tmp_path / "bad.exr").write_bytes(b"not an exr")
+    with pytest.raises(ScatterLabError, match="cannot read EXR"):
+        exr_size(tmp_path / "bad.exr")

@@ -378,15 +378,21 @@ async def test_api_saves_and_loads_a_painting(aiohttp_client, palette, tmp_path)
     assert response.status == 400 and "stripes" in (await response.json())["error"]
 
 
-async def test_api_beyond_loopback_needs_the_token(aiohttp_client, palette, tmp_path):
+async def test_hostile_requests_are_refused(aiohttp_client, palette, tmp_path):
+    """As the viewer's (web_helpers); and a saved painting is never written from a foreign page."""
+    from web_helpers import assert_hostile_requests_are_refused
+
     app, client = await _client(aiohttp_client, palette, tmp_path, token="secret")
-    assert (await client.get("/api/state")).status == 401
-    assert (await client.get("/api/state?token=secret")).status == 200
-    assert (await client.get("/")).status == 200
-    assert (await client.get("/static/paint.js")).status == 200  # the page's files are public
-    for path in ("/static/%2E%2E/server.py", "/static/..%2Fserver.py"):  # never a file outside static/
-        response = await client.get(path)
-        assert response.status in (401, 404) and b"PaintApp" not in await response.read()
+    await assert_hostile_requests_are_refused(client, "secret", ("POST", "/api/save?name=evil"), websocket=None)
+    response = await client.post("/api/save?name=foreign", headers={"Origin": "http://evil.example"},
+                                 cookies={"scatterlab_token": "secret"})
+    assert response.status == 403 and not (tmp_path / "saved" / "foreign.json").exists()
+    assert (await client.get("/static/paint.js?token=secret")).status == 200
+    client.session.cookie_jar.clear()
+    assert (await client.get("/static/paint.js")).status == 401  # the page's files need it too
+    for path in ("/static/%2E%2E/server.py?token=secret", "/static/..%2Fserver.py?token=secret"):
+        response = await client.get(path)  # never a file outside static/
+        assert response.status == 404 and b"PaintApp" not in await response.read()
 
 
 def test_the_paint_command_refuses_bad_input_before_serving(cli, tmp_path):
@@ -404,7 +410,60 @@ def test_the_paint_command_refuses_bad_input_before_serving(cli, tmp_path):
     assert code == 2 and "--texture-size" in err
 
 
+def test_the_files_an_option_names_are_checked_before_the_palette_is_built(cli, tmp_path, monkeypatch):
+    """A bad painting or environment fails before any material's tables are built (seconds each)."""
+    import scatterlab.paint.palette as palettes
+
+    def built(*_):
+        raise AssertionError("the palette was built before the bad file was refused")
+
+    monkeypatch.setattr(palettes, "palette", built)
+    (tmp_path / "bad.json").write_text("{}")
+    code, _, err = cli("paint", "--painting", str(tmp_path / "bad.json"))
+    assert code == 2 and "bad.json names no mesh file" in err
+    code, _, err = cli("paint", "--env", str(tmp_path / "notes.txt"))
+    assert code == 2 and ".exr" in err
+
+
 async def test_oversized_bodies_are_refused_with_their_limit_in_the_message(aiohttp_client, palette, tmp_path):
     app, client = await _client(aiohttp_client, palette, tmp_path)
     response = await client.post("/api/truth", data=b"x" * (64 * 1024 + 1))
     assert response.status == 400 and (await response.json())["error"] == "a view is larger than 64 kB"
+
+
+@pytest.mark.slow
+async def test_a_burst_of_renders_is_bounded_and_the_page_still_answers(aiohttp_client, palette, tmp_path):
+    """60 concurrent ground-truth requests: one render at a time, a few queued, the rest refused at once with
+    503 and Retry-After — none fails, and the page's next request answers within a second. An absurd
+    request (10⁹ passes) is refused at once even while the renderer is busy."""
+    import asyncio
+    import json as json_module
+    import time
+
+    from scatterlab.paint.server import MAX_TRUTH_PASSES
+
+    app, client = await _client(aiohttp_client, palette, tmp_path)
+    view = {"eye": [0.0, -3.0, 1.0], "target": [0.0, 0.0, 0.0], "width": 16, "height": 16}
+    body = json_module.dumps({"view": view, "passes": 1})
+    burst = [client.post("/api/truth", data=body) for _ in range(60)]
+    absurd = client.post("/api/truth", data=json_module.dumps({"view": view, "passes": 10**9}))
+    responses = await asyncio.gather(*burst, absurd)
+    statuses = [r.status for r in responses[:-1]]
+    assert set(statuses) <= {200, 503} and statuses.count(200) >= 1 and statuses.count(503) >= 40, statuses
+    busy = next(r for r in responses if r.status == 503)
+    assert busy.headers["Retry-After"] and "busy" in (await busy.json())["error"]
+    assert responses[-1].status == 400 and str(MAX_TRUTH_PASSES) in (await responses[-1].json())["error"]
+    start = time.perf_counter()
+    assert (await client.get("/api/state")).status == 200 and time.perf_counter() - start < 1.0
+
+
+async def test_a_mesh_with_too_many_triangles_is_refused(aiohttp_client, palette, tmp_path, monkeypatch):
+    import trimesh
+
+    import scatterlab.paint.server as server
+
+    app, client = await _client(aiohttp_client, palette, tmp_path)
+    sphere = trimesh.creation.icosphere(subdivisions=2)
+    monkeypatch.setattr(server, "MAX_MESH_TRIANGLES", len(sphere.faces) - 1)
+    response = await client.post("/api/mesh?name=ball.ply", data=sphere.export(file_type="ply"))
+    assert response.status == 400 and "triangles; at most" in (await response.json())["error"]

@@ -8,6 +8,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
+from scatterlab import ScatterLabError
 from scatterlab.render.scenes.liquid_glass import LiquidGlassScene
 from scatterlab.viewer.server import Viewer
 from scatterlab.viewer.state import ViewState
@@ -160,12 +161,13 @@ async def test_uploads_are_size_limited(aiohttp_client):
     assert response.status in (400, 413)
 
 
-async def test_token_is_required_beyond_loopback(aiohttp_client):
+async def test_hostile_requests_are_refused(aiohttp_client):
+    """No token, a wrong one, a foreign Host (DNS rebinding), a foreign Origin on a state change or the
+    WebSocket: refused with JSON errors; the page's own requests pass (web_helpers)."""
+    from web_helpers import assert_hostile_requests_are_refused
+
     viewer, client = await _client(aiohttp_client, token="s3cret")
-    assert (await client.get("/")).status == 200  # the page itself loads and reads ?token=
-    assert (await client.get("/api/state")).status == 401
-    assert (await client.get("/api/state?token=wrong")).status == 401
-    assert (await client.get("/api/state?token=s3cret")).status == 200
+    await assert_hostile_requests_are_refused(client, "s3cret", ("POST", "/api/recipe"), websocket="/ws")
 
 
 async def test_translucent_mode_picks_materials_moves_the_light_and_keeps_maps_on_orbit(aiohttp_client):
@@ -205,3 +207,50 @@ async def test_translucent_mode_picks_materials_moves_the_light_and_keeps_maps_o
 def test_passes_of_a_translucent_scene_cannot_be_sized(cli):
     code, _, err = cli("view", "--scene", "marble", "--spp-per-pass", "2")
     assert code == 2 and "--spp-per-pass sets the glass's passes" in err and "Traceback" not in err
+
+
+@pytest.mark.slow
+async def test_a_burst_of_mixed_requests_leaves_the_page_answering(aiohttp_client):
+    """60 concurrent requests mixing state, photo uploads and comparisons: every one answers (200, or 503
+    with Retry-After from the bounded queue), and the page's next request answers 200 within a second."""
+    import time
+
+    viewer, client = await _client(aiohttp_client)
+    photo = _png(np.full((H, W, 3), 0.5))
+    assert (await client.post("/api/photo", data=photo)).status == 200
+    requests = []
+    for k in range(60):
+        if k % 3 == 0:
+            requests.append(client.get("/api/state"))
+        elif k % 3 == 1:
+            requests.append(client.post("/api/photo", data=photo))
+        else:
+            requests.append(client.get(f"/api/compare?patch=0,0,{W},{H}"))
+    statuses = [r.status for r in await asyncio.gather(*requests)]
+    assert set(statuses) <= {200, 503}, statuses
+    start = time.perf_counter()
+    assert (await client.get("/")).status == 200 and time.perf_counter() - start < 1.0
+
+
+def test_no_token_is_an_explicit_opt_out_on_loopback_only(cli, capsys):
+    from scatterlab.webapp import new_token
+
+    first, second = new_token("127.0.0.1"), new_token("127.0.0.1")
+    assert first != second and len(first) >= 22  # a fresh 128-bit token every start, loopback included
+    assert new_token("localhost", no_token=True) is None and "warning: --no-token" in capsys.readouterr().err
+    with pytest.raises(ScatterLabError, match="loopback only"):
+        new_token("0.0.0.0", no_token=True)
+    code, _, err = cli("view", "--no-token", "--host", "0.0.0.0", "--port", "8123")
+    assert code == 2 and "loopback only" in err
+
+
+async def test_a_photograph_too_large_is_refused_from_its_header(aiohttp_client, monkeypatch):
+    """A decompression bomb is refused from its header, before a pixel is decoded."""
+    import scatterlab.viewer.server as server
+
+    viewer, client = await _client(aiohttp_client)
+    monkeypatch.setattr(server, "MAX_PHOTO_PIXELS", W * H - 1)
+    response = await client.post("/api/photo", data=_png(np.full((H, W, 3), 0.5)))
+    assert response.status == 400 and "megapixels" in (await response.json())["error"]
+    response = await client.post("/api/photo", data=b"\x89PNG" + b"\x00" * 64)  # a PNG's magic, garbage after
+    assert response.status == 400 and "cannot read image" in (await response.json())["error"]

@@ -9,7 +9,7 @@ import urllib.request
 
 import numpy as np
 import pytest
-from web_helpers import cli_server
+from web_helpers import api, cli_server
 
 #: Upper bound of a wait in the page, ms (a guard against hangs, generous for a slow shared 2-core CI machine).
 WAIT_MS = 180_000
@@ -55,7 +55,7 @@ def _page(url: str):
 def _worker_pid(url: str) -> int:
     import json
 
-    return json.load(urllib.request.urlopen(url + "api/state", timeout=10))["worker_pid"]
+    return json.load(urllib.request.urlopen(api(url, "api/state"), timeout=10))["worker_pid"]
 
 
 def _alive(pid: int) -> bool:
@@ -73,7 +73,8 @@ def test_ctrl_c_stops_server_and_worker(server):
     assert _alive(worker)
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=30) == 0  # a clean stop, not a crash or a kill
-    assert "Traceback" not in proc.stderr.read()
+    proc.reader.join(timeout=10)
+    assert "Traceback" not in "".join(proc.captured)
     deadline = time.time() + 10
     while _alive(worker) and time.time() < deadline:
         time.sleep(0.2)

@@ -17,13 +17,34 @@ from scatterlab.errors import ScatterLabError
 from scatterlab.files import write_atomically
 
 
-__all__ = ["read_exr", "write_exr"]
+__all__ = ["exr_size", "read_exr", "write_exr"]
 
 
 def _openexr():
     import OpenEXR  # deferred: only EXR work pays for the import
 
     return OpenEXR
+
+
+def exr_size(path: str | os.PathLike) -> tuple[int, int]:
+    """An EXR's size from its header (its data window), without decoding a pixel.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        An OpenEXR file.
+
+    Returns
+    -------
+    tuple of int
+        Width and height, pixels.
+    """
+    try:
+        with _openexr().File(str(path), header_only=True) as exr:
+            low, high = exr.header()["dataWindow"]
+    except Exception as exc:  # noqa: BLE001 - any decoder failure is a bad file
+        raise ScatterLabError(f"cannot read EXR {path}: {exc}") from None
+    return int(high[0] - low[0] + 1), int(high[1] - low[1] + 1)
 
 
 def read_exr(path: str | os.PathLike) -> np.ndarray:

@@ -1,11 +1,31 @@
-"""The local web apps' shared core (``scatterlab view``, ``scatterlab paint``): loopback by default and
-a random token beyond it, errors as JSON, bounded request bodies, and a clean Ctrl-C."""
+"""The local web apps' shared core (``scatterlab view``, ``scatterlab paint``): what a page in the user's
+own browser may do, as Jupyter Server and TensorBoard promise for their local servers.
+
+* **A token on every address, loopback included.** The printed URL carries it; the page's first load
+  sets it as a cookie (HttpOnly, SameSite=Strict), which serves the page's own requests. Scripts give it
+  as ``?token=`` or the ``X-ScatterLab-Token`` header. Tokens are compared in constant time.
+  ``--no-token`` opts out, on loopback only, with a warning.
+* **Host checks** (DNS rebinding): the ``Host`` header must name the address served — on loopback
+  ``127.0.0.1``, ``localhost`` or ``[::1]``.
+* **Origin checks** (cross-site requests): every state-changing request (not GET/HEAD/OPTIONS) and every
+  WebSocket handshake needs a same-origin ``Origin``, or none and the token given explicitly (query or
+  header: a cookie alone is what a foreign page's request would carry).
+* Refusals are JSON errors with 401 (no or wrong token) or 403 (foreign Host or Origin); a
+  :class:`ScatterLabError` is a 400 with its message, any other failure a 500 — a bad request never takes
+  the server down. Request bodies are bounded; heavy work (renders, decodes, mesh processing) runs one job
+  at a time through a :class:`WorkGate`, and a request that would wait behind too many others gets a 503
+  with ``Retry-After`` at once instead of piling up. Ctrl-C stops cleanly.
+"""
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
+import json
 import secrets
 import sys
-from typing import Callable
+from typing import AsyncIterator, Callable
+from urllib.parse import urlsplit
 
 from scatterlab.errors import ScatterLabError
 from scatterlab.extras import import_extra
@@ -13,29 +33,92 @@ from scatterlab.extras import import_extra
 web = import_extra("aiohttp.web", "web")
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
+TOKEN_COOKIE = "scatterlab_token"
+TOKEN_HEADER = "X-ScatterLab-Token"
+#: Methods that only read: they never change a server's state.
+SAFE_METHODS = ("GET", "HEAD", "OPTIONS")
 
 
-def guard(token: str | None, public: tuple[str, ...] = ("/",), public_prefix: str | None = None) -> Callable:
-    """Middleware: every path but the ``public`` ones (and those under ``public_prefix``: the page's
-    static files) needs ``?token=`` when a token is set; a
-    :class:`ScatterLabError` becomes a 400 with its message, any other failure a 500 — a bad
-    request never takes the server down."""
+def new_token(host: str, *, no_token: bool = False) -> str | None:
+    """A fresh random token (128 bits), or None when ``no_token`` is asked for on loopback."""
+    if not no_token:
+        return secrets.token_urlsafe(16)
+    if host not in LOOPBACK:
+        raise ScatterLabError(f"--no-token is allowed on loopback only (127.0.0.1, localhost, ::1), not on {host}")
+    print("scatterlab: warning: --no-token: any page open in this browser, and any program on this machine, can "
+          "drive this server", file=sys.stderr)
+    return None
+
+
+def _hostname(authority: str) -> str:
+    """The host name of a ``Host`` header or an origin's authority, without the port ('[::1]:80' → '::1')."""
+    return (urlsplit(f"//{authority}").hostname or "").lower()
+
+
+def guard(token: str | None, *, host: str = "127.0.0.1") -> Callable:
+    """Middleware enforcing the token, the Host and the Origin checks above for a server on ``host``."""
+    allowed_hosts = set(LOOPBACK) if host in LOOPBACK else {host.lower()}
 
     @web.middleware
     async def middleware(request: web.Request, handler):
-        open_path = request.path in public or (public_prefix is not None and request.path.startswith(public_prefix))
-        if token and not open_path and request.query.get("token") != token:
-            return web.json_response({"error": "missing or wrong token (see the server's start-up message)"}, status=401)
+        if _hostname(request.host) not in allowed_hosts:
+            return _refuse(403, f"foreign Host header {request.host!r}: this server answers to "
+                                f"{' or '.join(sorted(allowed_hosts))}")
+        explicit = request.query.get("token") or request.headers.get(TOKEN_HEADER)
+        given = explicit or request.cookies.get(TOKEN_COOKIE)
+        if token is not None and not (given and secrets.compare_digest(given.encode(), token.encode())):
+            return _refuse(401, "missing or wrong token: open the URL the server printed when it started")
+        changes = request.method not in SAFE_METHODS or request.headers.get("Upgrade", "").lower() == "websocket"
+        if changes:
+            origin = request.headers.get("Origin")
+            if origin is not None and origin != f"{request.scheme}://{request.host}":
+                return _refuse(403, f"foreign Origin {origin!r}: state changes come from this server's own page")
+            if origin is None and token is not None and not explicit:
+                return _refuse(403, "a request without an Origin must give the token itself (?token= or the "
+                                    f"{TOKEN_HEADER} header)")
         try:
-            return await handler(request)
+            response = await handler(request)
         except ScatterLabError as exc:
             return web.json_response({"error": str(exc)}, status=400)
         except web.HTTPException:
             raise
         except Exception as exc:  # noqa: BLE001 - a bad request must never crash the server
             return web.json_response({"error": f"{type(exc).__name__}: {exc}"}, status=500)
+        if token is not None and request.query.get("token") and isinstance(response, web.StreamResponse) \
+                and not response.prepared:
+            response.set_cookie(TOKEN_COOKIE, token, httponly=True, samesite="Strict", path="/")
+        return response
 
     return middleware
+
+
+def _refuse(status: int, message: str) -> web.Response:
+    return web.json_response({"error": message}, status=status)
+
+
+class WorkGate:
+    """One heavy job at a time, at most ``waiting`` more queued; beyond that a 503 (JSON, ``Retry-After``)."""
+
+    def __init__(self, waiting: int = 8) -> None:
+        self.waiting = waiting
+        self._lock = asyncio.Lock()
+        self._queued = 0
+
+    @contextlib.asynccontextmanager
+    async def slot(self, what: str) -> AsyncIterator[None]:
+        if self._lock.locked() and self._queued >= self.waiting:
+            raise web.HTTPServiceUnavailable(
+                text=json.dumps({"error": f"busy: {self._queued} requests already wait for {what}; retry shortly"}),
+                content_type="application/json", headers={"Retry-After": "2"})
+        self._queued += 1
+        try:
+            await self._lock.acquire()
+        finally:
+            self._queued -= 1
+        try:
+            yield
+        finally:
+            self._lock.release()
 
 
 async def read_body(request: web.Request, limit: int, what: str) -> bytes:
@@ -48,11 +131,6 @@ async def read_body(request: web.Request, limit: int, what: str) -> bytes:
     if len(body) > limit:
         raise ScatterLabError(f"{what} is larger than {size}")
     return body
-
-
-def token_for(host: str) -> str | None:
-    """None on loopback, else a fresh random token."""
-    return None if host in LOOPBACK else secrets.token_urlsafe(16)
 
 
 def run(app: web.Application, *, host: str, port: int, title: str, token: str | None) -> None:

@@ -36,8 +36,10 @@ def register(groups: argparse._SubParsersAction) -> None:
     parser.add_argument("--painting", metavar="FILE.json", help="start from a saved painting (its mesh and labels)")
     parser.add_argument("--save-dir", default="paintings", metavar="DIR",
                         help="where the page saves paintings (default ./paintings)")
-    parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1; others need "
-                                                            "the printed token)")
+    parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    parser.add_argument("--no-token", action="store_true",
+                        help="serve without the token the printed URL carries (loopback only; any page in this "
+                             "browser could then drive the page)")
     parser.add_argument("--port", type=integer(1, 65535), default=8010)
     parser.set_defaults(run=run_paint)
 
@@ -51,10 +53,11 @@ def run_paint(args: argparse.Namespace) -> int:
 
     if args.painting and args.mesh:
         raise ScatterLabError("--painting brings its own mesh; give --painting or --mesh, not both")
-    materials, sources = palette(args.materials)
+    # every file an option names is read and checked before the palette's tables are built (seconds)
     loaded = paintings.load(args.painting) if args.painting else None
     mesh = loaded.mesh if loaded else paintings.model(args.mesh)
     environments = [default_environment()] + ([load_environment(args.env)] if args.env else [])
+    materials, sources = palette(args.materials)
     app = PaintApp(materials, sources, mesh, environments, Path(args.save_dir), labels_on=args.labels,
                    texture_size=args.texture_size)
     if loaded:
@@ -65,5 +68,5 @@ def run_paint(args: argparse.Namespace) -> int:
         size = app.painting.texture_size
         print(f"label texture {size}×{size}: its texels mapped onto the model in {time.perf_counter() - start:.1f} s",
               file=sys.stderr)
-    serve(app, host=args.host, port=args.port)
+    serve(app, host=args.host, port=args.port, no_token=args.no_token)
     return 0

@@ -25,7 +25,10 @@ def register(groups: argparse._SubParsersAction) -> None:
     parser.add_argument("--liquid", metavar="NAME|RECIPE.json",
                         help=f"the liquid in the glass: {', '.join(liquid_names())} or a recipe file (default: the "
                              "scene's, juice); the page's menu switches between the built-in ones")
-    parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1; others need the printed token)")
+    parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    parser.add_argument("--no-token", action="store_true",
+                        help="serve without the token the printed URL carries (loopback only; any page in this "
+                             "browser could then drive the viewer)")
     parser.add_argument("--port", type=integer(1, 65535), default=8000)
     parser.add_argument("--width", type=integer(16, 4096), default=400)
     parser.add_argument("--height", type=integer(12, 4096), default=300)
@@ -60,5 +63,5 @@ def run_view(args: argparse.Namespace) -> int:
     if args.spp_per_pass is not None and not isinstance(scene, LiquidGlassScene):
         raise ScatterLabError("--spp-per-pass sets the glass's passes; a translucent scene renders maps per frame")
     serve(scene, host=args.host, port=args.port, width=args.width, height=args.height, variant=args.variant,
-          integrator=args.integrator, spp_per_pass=args.spp_per_pass)
+          integrator=args.integrator, spp_per_pass=args.spp_per_pass, no_token=args.no_token)
     return 0

@@ -15,6 +15,33 @@ Encoding = Literal["auto", "linear", "srgb"]
 LINEAR_SUFFIXES = (".exr", ".hdr")
 
 
+def image_size(path: str | os.PathLike) -> tuple[int, int]:
+    """An image file's size, from its header alone (no pixels decoded: a check before the work).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        An EXR, HDR, PNG, JPEG or TIFF file.
+
+    Returns
+    -------
+    tuple of int
+        Width and height, pixels.
+    """
+    source = Path(path)
+    try:
+        if source.suffix.lower() == ".exr":
+            from scatterlab.exr import exr_size
+
+            return exr_size(source)
+        import imageio.v3 as iio
+
+        shape = iio.improps(source).shape
+    except Exception as exc:  # noqa: BLE001 - any header failure is a bad file
+        raise ScatterLabError(f"cannot read image {source}: {exc}") from None
+    return int(shape[1]), int(shape[0])
+
+
 def load_image(path: str | os.PathLike, *, assume: Encoding = "auto") -> np.ndarray:
     """An image as float32 (H, W, 3) linear working-space RGB.
 

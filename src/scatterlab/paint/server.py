@@ -45,13 +45,15 @@ from scatterlab.paint.ambient import shader_coefficients
 from scatterlab.paint.environment import Environment
 from scatterlab.paint.brdf_atlas import ATLAS_SHAPE, DEFAULT_C, PaintMaterial, atlas
 from scatterlab.paint.painting import DEFAULT_TEXTURE_SIZE, MAX_MATERIALS, Painting
-from scatterlab.webapp import guard, read_body, run, token_for, web
+from scatterlab.webapp import WorkGate, guard, new_token, read_body, run, web
 
 STATIC = Path(__file__).parent / "static"
 VENDOR = STATIC / "vendor"
 MAX_MERL_BYTES = 40 * 2**20
 MAX_MESH_BYTES = 64 * 2**20
 MAX_TRUTH_PASSES = 64
+#: The most triangles an uploaded mesh may have (the page keeps every one in WebGL buffers).
+MAX_MESH_TRIANGLES = 4_000_000
 TRUTH_SPP_PER_PASS = 4
 MESH_SUFFIXES = (".ply", ".obj", ".glb", ".gltf", ".stl")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
@@ -67,17 +69,18 @@ class PaintApp:
     """The palette, the painted mesh, the environments and the save folder of one server."""
 
     def __init__(self, materials: list[PaintMaterial], sources: list[str], mesh, environments: list[Environment],
-                 save_dir: Path, *, token: str | None = None, labels_on: str = "auto",
+                 save_dir: Path, *, token: str | None = None, host: str = "127.0.0.1", labels_on: str = "auto",
                  texture_size: int = DEFAULT_TEXTURE_SIZE) -> None:
         if not materials:
             raise ScatterLabError("the palette needs at least one material")
-        self.materials, self.environments, self.save_dir, self.token = list(materials), environments, save_dir, token
+        self.materials, self.environments, self.save_dir = list(materials), environments, save_dir
+        self.token, self.host = token, host
         self.labels_on, self.texture_size = labels_on, texture_size  # for each new mesh
         self.painting = Painting.blank(mesh, [m.name for m in materials], sources, labels_on=labels_on,
                                        texture_size=texture_size)
         self._atlases: dict[int, bytes] = {}
         self._truth: tuple | None = None  # (key, progressive renderer, material files) of the last view
-        self._truth_lock = asyncio.Lock()
+        self._work = WorkGate()  # renders, mesh and material processing: one at a time, bounded
 
     # ---- what the page reads ---------------------------------------------------------
     def state(self) -> dict:
@@ -132,6 +135,8 @@ class PaintApp:
             path = Path(folder) / f"upload{suffix}"
             path.write_bytes(body)
             mesh = paintings.load_mesh(path)
+        if len(mesh.faces) > MAX_MESH_TRIANGLES:
+            raise ScatterLabError(f"the mesh has {len(mesh.faces):,} triangles; at most {MAX_MESH_TRIANGLES:,}")
         self.painting = Painting.blank(mesh, self.painting.materials, self.painting.sources, labels_on=self.labels_on,
                                        texture_size=self.texture_size)
 
@@ -168,8 +173,7 @@ class PaintApp:
         from scatterlab.render.progressive import ProgressiveRenderer
 
         chosen = self.environment(environment)
-        if not 1 <= passes <= MAX_TRUTH_PASSES:
-            raise ScatterLabError(f"passes must be 1 to {MAX_TRUTH_PASSES}, got {passes!r}")
+        _check_passes(passes)
         key = (view, environment, self.painting.labels.tobytes(), len(self.painting.mesh.vertices),
                self.painting.texture_size)
         if self._truth is None or self._truth[0] != key:
@@ -189,7 +193,7 @@ class PaintApp:
     # ---- HTTP ---------------------------------------------------------------------------
     def app(self) -> web.Application:
         app = web.Application(client_max_size=MAX_MESH_BYTES + 2**20,
-                              middlewares=[guard(self.token, public=("/",), public_prefix="/static/")])
+                              middlewares=[guard(self.token, host=self.host)])
         app.add_routes([
             web.get("/", self.page), web.get("/static/{path:.+}", self.static),
             web.get("/api/state", self.get_state), web.get("/api/mesh/{part}.bin", self.get_mesh),
@@ -259,13 +263,15 @@ class PaintApp:
         if name in self.painting.materials:
             raise ScatterLabError(f"the palette already has a material named {name!r}")
         body = await read_body(request, MAX_MERL_BYTES, "a MERL file")
-        described = await asyncio.get_running_loop().run_in_executor(None, self.add_material, body, name)
+        async with self._work.slot("a material's tables"):
+            described = await asyncio.get_running_loop().run_in_executor(None, self.add_material, body, name)
         return web.json_response({"material": described, "index": len(self.materials) - 1})
 
     async def post_mesh(self, request: web.Request) -> web.Response:
         filename = request.query.get("name", "")
         body = await read_body(request, MAX_MESH_BYTES, "a mesh")
-        await asyncio.get_running_loop().run_in_executor(None, self.replace_mesh, body, filename)
+        async with self._work.slot("a mesh"):
+            await asyncio.get_running_loop().run_in_executor(None, self.replace_mesh, body, filename)
         return web.json_response(self.state())
 
     async def put_labels(self, request: web.Request) -> web.Response:
@@ -298,14 +304,27 @@ class PaintApp:
         exposure, tone = float(data.get("exposure", 1.0)), int(data.get("tone", 1))
         if not (0 < exposure < 1e6 and tone in (0, 1)):
             raise ScatterLabError("exposure must be > 0 and tone 0 (clip) or 1 (Reinhard)")
-        async with self._truth_lock:  # one Mitsuba render at a time
-            image, spp = await asyncio.get_running_loop().run_in_executor(
-                None, self.truth, view, int(data.get("environment", 0)), int(data.get("passes", 1)))
+        environment, passes = _integer(data.get("environment", 0), "environment"), _integer(data.get("passes", 1), "passes")
+        self.environment(environment)
+        _check_passes(passes)  # before waiting for the renderer: a refusal is immediate
+        async with self._work.slot("a render"):  # one Mitsuba render at a time
+            image, spp = await asyncio.get_running_loop().run_in_executor(None, self.truth, view, environment, passes)
         from scatterlab.color.display import working_to_srgb
 
         linear = np.clip(working_to_srgb(image, encode=False, clip=False), 0, None)
         return web.Response(body=display_png(linear, exposure, tone), content_type="image/png",
                             headers={"X-Samples": str(spp)})
+
+
+def _check_passes(passes: int) -> None:
+    if not 1 <= passes <= MAX_TRUTH_PASSES:
+        raise ScatterLabError(f"passes must be 1 to {MAX_TRUTH_PASSES}, got {passes!r}")
+
+
+def _integer(value: object, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ScatterLabError(f"{what} must be an integer, got {value!r}")
+    return value
 
 
 def display_png(image: np.ndarray, exposure: float, tone: int) -> bytes:
@@ -322,10 +341,11 @@ def display_png(image: np.ndarray, exposure: float, tone: int) -> bytes:
     return buffer.getvalue()
 
 
-def serve(app: PaintApp, *, host: str = "127.0.0.1", port: int = 8010) -> None:
-    """Run the paint page until Ctrl-C (beyond loopback behind a random token)."""
+def serve(app: PaintApp, *, host: str = "127.0.0.1", port: int = 8010, no_token: bool = False) -> None:
+    """Run the paint page until Ctrl-C behind a random token (:mod:`scatterlab.webapp`; ``no_token`` on
+    loopback only)."""
     if not (VENDOR / "three.module.js").is_file():
         raise ScatterLabError("three.js is not vendored into the package's static files: run `make setup` "
                               "(it runs `tools/vendor-web.sh`, which needs npm)")
-    app.token = token_for(host)
+    app.token, app.host = new_token(host, no_token=no_token), host
     run(app.app(), host=host, port=port, title="ScatterLab paint", token=app.token)

@@ -37,9 +37,11 @@ from scatterlab.viewer import worker
 from scatterlab.viewer.frames import jpeg
 from scatterlab.viewer.state import ViewState
 from scatterlab.viewer.translucent import TranslucentViewState
-from scatterlab.webapp import guard, read_body, run, token_for, web
+from scatterlab.webapp import WorkGate, guard, new_token, read_body, run, web
 
 MAX_UPLOAD_BYTES = 32 * 1024 * 1024
+#: A photograph's largest size, read from its header before it is decoded (a 32 MB PNG can hold gigabytes).
+MAX_PHOTO_PIXELS = 64_000_000
 MAX_RECIPE_BYTES = 256 * 1024
 IMAGE_MAGIC = {b"\x89PNG": ".png", b"\xff\xd8\xff": ".jpg", b"II*\x00": ".tif", b"MM\x00*": ".tif", b"v/1\x01": ".exr"}
 STATIC = Path(__file__).parent / "static"
@@ -68,9 +70,10 @@ class Viewer:
     """
 
     def __init__(self, scene: LiquidGlassScene | TranslucentScene, *, width: int, height: int,
-                 token: str | None = None, variant: str | None = None, integrator: str | None = None,
+                 token: str | None = None, host: str = "127.0.0.1", variant: str | None = None,
+                 integrator: str | None = None,
                  spp_per_pass: int | None = None) -> None:
-        self.scene, self.width, self.height, self.token = scene, width, height, token
+        self.scene, self.width, self.height, self.token, self.host = scene, width, height, token, host
         self.mode = viewer_mode(scene)
         self.state_type = MODES[self.mode]
         translucent = self.mode == "translucent"
@@ -88,6 +91,7 @@ class Viewer:
         self._snapshots: dict[int, asyncio.Future] = {}
         self._ids = itertools.count(1)
         self._pump: asyncio.Task | None = None
+        self._work = WorkGate()  # photo decodes, comparisons, spectra: one at a time, bounded
 
     # ---- worker side -----------------------------------------------------------------
     async def pump(self) -> None:
@@ -156,7 +160,7 @@ class Viewer:
     # ---- HTTP side -------------------------------------------------------------------
     def app(self) -> web.Application:
         app = web.Application(client_max_size=MAX_UPLOAD_BYTES + 1024 * 1024,
-                              middlewares=[guard(self.token, public=("/", "/app.js"))])
+                              middlewares=[guard(self.token, host=self.host)])
         app.add_routes([
             web.get("/", self.page), web.get("/app.js", self.script), web.get("/ws", self.websocket),
             web.get("/api/state", self.get_state), web.post("/api/photo", self.post_photo),
@@ -213,7 +217,7 @@ class Viewer:
         return ws
 
     async def post_photo(self, request: web.Request) -> web.Response:
-        from scatterlab.compare.images import load_image, match_size
+        from scatterlab.compare.images import image_size, load_image, match_size
 
         body = await read_body(request, MAX_UPLOAD_BYTES, "the photograph")
         suffix = next((ext for magic, ext in IMAGE_MAGIC.items() if body.startswith(magic)), None)
@@ -223,7 +227,12 @@ class Viewer:
         try:
             with os.fdopen(fd, "wb") as handle:
                 handle.write(body)
-            photo = await asyncio.get_running_loop().run_in_executor(None, load_image, name)
+            width, height = image_size(name)
+            if width * height > MAX_PHOTO_PIXELS:
+                raise ScatterLabError(f"the photograph is {width}×{height}: at most {MAX_PHOTO_PIXELS / 1e6:g} "
+                                      "megapixels")
+            async with self._work.slot("a photograph"):
+                photo = await asyncio.get_running_loop().run_in_executor(None, load_image, name)
         finally:
             os.unlink(name)
         self.photo = match_size(photo, (self.height, self.width), resize=True, name="photograph")
@@ -261,7 +270,9 @@ class Viewer:
         patch = request.query.get("patch")
         region = Region(patch=parse_patch(patch)) if patch else Region()
         image, _, spp = await self.snapshot()
-        result = await asyncio.get_running_loop().run_in_executor(None, compare, photo, image, region, ("rmse", "ssim"))
+        async with self._work.slot("a comparison"):
+            result = await asyncio.get_running_loop().run_in_executor(None, compare, photo, image, region,
+                                                                      ("rmse", "ssim"))
         return web.json_response({**result, "spp": spp})
 
     async def get_optics(self, request: web.Request) -> web.Response:
@@ -314,12 +325,14 @@ class Viewer:
 
 
 def serve(scene: LiquidGlassScene | TranslucentScene, *, host: str = "127.0.0.1", port: int = 8000, width: int = 400, height: int = 300,
-          variant: str | None = None, integrator: str | None = None, spp_per_pass: int | None = None) -> None:
-    """Run the viewer until Ctrl-C; beyond loopback a random token protects it. ``spp_per_pass``: the glass's
-    samples per pixel per pass (default :func:`~scatterlab.viewer.worker.passes_for`)."""
-    token = token_for(host)
-    viewer = Viewer(scene, width=width, height=height, token=token, variant=variant, integrator=integrator,
-                    spp_per_pass=spp_per_pass)
+          variant: str | None = None, integrator: str | None = None, spp_per_pass: int | None = None,
+          no_token: bool = False) -> None:
+    """Run the viewer until Ctrl-C behind a random token (:mod:`scatterlab.webapp`; ``no_token`` on loopback
+    only). ``spp_per_pass``: the glass's samples per pixel per pass (default
+    :func:`~scatterlab.viewer.worker.passes_for`)."""
+    token = new_token(host, no_token=no_token)
+    viewer = Viewer(scene, width=width, height=height, token=token, host=host, variant=variant,
+                    integrator=integrator, spp_per_pass=spp_per_pass)
     try:
         run(viewer.app(), host=host, port=port, title="ScatterLab viewer", token=token)
     finally:
