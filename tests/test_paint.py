@@ -467,3 +467,21 @@ async def test_a_mesh_with_too_many_triangles_is_refused(aiohttp_client, palette
     monkeypatch.setattr(server, "MAX_MESH_TRIANGLES", len(sphere.faces) - 1)
     response = await client.post("/api/mesh?name=ball.ply", data=sphere.export(file_type="ply"))
     assert response.status == 400 and "triangles; at most" in (await response.json())["error"]
+
+
+async def test_two_tabs_saving_one_name_leave_one_whole_painting(aiohttp_client, palette, tmp_path):
+    """Concurrent saves of one name: each write is atomic (a temporary file renamed), so the file is one of
+    them, whole — never a mix, never torn."""
+    import asyncio
+
+    from scatterlab.paint import painting as paintings
+
+    app, client = await _client(aiohttp_client, palette, tmp_path)
+    responses = await asyncio.gather(*(client.post("/api/save?name=shared&overwrite=1") for _ in range(12)))
+    assert all(r.status == 200 for r in responses)
+    saved = paintings.load(tmp_path / "saved" / "shared.json")
+    assert saved.labels.size == app.painting.labels.size
+    assert sorted(p.name for p in (tmp_path / "saved").iterdir()) == ["shared.json", "shared.ply"]  # no leftovers
+    for name in ("../escape", "a/b", "", "x" * 300):
+        response = await client.post(f"/api/save?name={name}")
+        assert response.status == 400, name

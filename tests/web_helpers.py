@@ -95,6 +95,8 @@ async def assert_hostile_requests_are_refused(client, token: str, change: tuple[
         response = await client.request(method, path, headers=headers, data=b"{}")
         assert response.status == 403, (headers, response.status)
         assert "Origin" in (await response.json())["error"]
+    wrong_method = await client.get(path.split("?")[0] + f"?token={token}")  # a GET never changes state
+    assert wrong_method.status == 405
     same_origin = await client.request(method, path, headers={"Origin": own}, data=b"{}")
     assert same_origin.status not in (401, 403)  # the page's own request passes the guard
     explicit = await client.request(method, f"{path}{'&' if '?' in path else '?'}token={token}", data=b"{}")
