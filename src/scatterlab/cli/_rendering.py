@@ -31,3 +31,19 @@ def render_and_write(scene: Any, args: argparse.Namespace, *, default_spp: int, 
     print(f"{state} {result.spp} spp in {result.seconds:.1f} s ({how}); wrote {files[0]} and {files[1]}",
           file=sys.stderr)
     return result, files
+
+
+def render_and_report(scene: Any, args: argparse.Namespace, summary: dict | None = None) -> int:
+    """:func:`render_and_write`, then the ``--json`` summary (``summary`` first); the exit code (130 when
+    interrupted)."""
+    from scatterlab.cli._arguments import print_json
+
+    rendered = render_and_write(scene, args, default_spp=256)
+    if rendered is None:
+        return 130
+    result, files = rendered
+    if args.json:
+        print_json({**(summary or {}), "spp": result.spp, "seconds": result.seconds,
+                    "samples_per_second": result.samples_per_second, "interrupted": result.interrupted,
+                    "files": [str(f) for f in files]})
+    return 130 if result.interrupted else 0

@@ -189,23 +189,10 @@ def run_render(args: argparse.Namespace) -> int:
         material_file=str(args.file), interpolation=args.interpolation, sampling=args.sampling, rgb=args.rgb,
         environment=environment, light=light,
         camera=replace(default.camera, elevation_deg=args.camera_elevation, azimuth_deg=args.camera_azimuth))
-    return _render_and_report(load_scene(description, args.width, args.height, variant=args.variant), args,
+    from scatterlab.cli._rendering import render_and_report
+
+    return render_and_report(load_scene(description, args.width, args.height, variant=args.variant), args,
                               {"file": str(args.file)})
-
-
-def _render_and_report(scene, args: argparse.Namespace, summary: dict) -> int:
-    """Render, write, print the ``--json`` summary; the exit code (130 when interrupted)."""
-    from scatterlab.cli._rendering import render_and_write
-
-    rendered = render_and_write(scene, args, default_spp=256)
-    if rendered is None:
-        return 130
-    result, files = rendered
-    if args.json:
-        print_json({**summary, "spp": result.spp, "seconds": result.seconds,
-                    "samples_per_second": result.samples_per_second, "interrupted": result.interrupted,
-                    "files": [str(f) for f in files]})
-    return 130 if result.interrupted else 0
 
 
 def _render_painting(args: argparse.Namespace) -> int:
@@ -228,7 +215,9 @@ def _render_painting(args: argparse.Namespace) -> int:
         scene = mi.load_dict(scene_dict(painting, palette, view, environment, files, sources=sources))
     except RuntimeError as exc:
         raise load_error(exc) from None
-    return _render_and_report(scene, args, {"painting": str(args.painting)})
+    from scatterlab.cli._rendering import render_and_report
+
+    return render_and_report(scene, args, {"painting": str(args.painting)})
 
 
 def run_synth(args: argparse.Namespace) -> int:

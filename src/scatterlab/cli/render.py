@@ -143,7 +143,7 @@ def _max_depth(args: argparse.Namespace, description) -> int:
 
 
 def run_liquid(args: argparse.Namespace) -> int:
-    from scatterlab.cli._rendering import render_and_write
+    from scatterlab.cli._rendering import render_and_report
     from scatterlab.materials import get_liquid
     from scatterlab.render.io import check_outputs
     from scatterlab.render.scenes.liquid_glass import load_scene, scene_optics
@@ -157,19 +157,11 @@ def run_liquid(args: argparse.Namespace) -> int:
         save_scene(description, args.save_scene, overwrite=args.overwrite)
     scene = load_scene(description, width=args.width, height=args.height, optics=optics, integrator=args.integrator,
                        max_depth=_max_depth(args, description), variant=_variant(args))
-    rendered = render_and_write(scene, args, default_spp=256)
-    if rendered is None:
-        return 130
-    result, files = rendered
-    if args.json:
-        json.dump({"spp": result.spp, "seconds": result.seconds, "samples_per_second": result.samples_per_second,
-                   "interrupted": result.interrupted, "files": [str(f) for f in files]}, sys.stdout)
-        sys.stdout.write("\n")
-    return 130 if result.interrupted else 0
+    return render_and_report(scene, args)
 
 
 def run_scene(args: argparse.Namespace) -> int:
-    from scatterlab.cli._rendering import render_and_write
+    from scatterlab.cli._rendering import render_and_report
     from scatterlab.render.backend import mitsuba
     from scatterlab.render.io import check_outputs
     from scatterlab.render.scenes.registry import kind_of, read_scene
@@ -179,16 +171,7 @@ def run_scene(args: argparse.Namespace) -> int:
     check_outputs(args.out, overwrite=args.overwrite)
     mitsuba(args.variant)
     scene = kind.build(description, args.width, args.height)
-    rendered = render_and_write(scene, args, default_spp=256)
-    if rendered is None:
-        return 130
-    result, files = rendered
-    if args.json:
-        json.dump({"kind": kind.name, "spp": result.spp, "seconds": result.seconds,
-                   "samples_per_second": result.samples_per_second, "interrupted": result.interrupted,
-                   "files": [str(f) for f in files]}, sys.stdout)
-        sys.stdout.write("\n")
-    return 130 if result.interrupted else 0
+    return render_and_report(scene, args, {"kind": kind.name})
 
 
 def run_grid(args: argparse.Namespace) -> int:
