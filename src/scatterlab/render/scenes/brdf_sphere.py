@@ -20,18 +20,12 @@ from scatterlab._validate import check_fields
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.merl import INTERPOLATIONS, RGB_READINGS, SAMPLING
 from scatterlab.render.scenes.contract import SceneKind, move_orbit_camera, orbit_structure
-from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec
+from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec, read_flat_parts
 
 Projection = Literal["perspective", "orthographic"]
 #: The closest a camera or a light may come to the sphere's centre, in radii.
 MIN_DISTANCE = 1.5
 
-#: Keys of files written before the scene had a camera, light and environment of their own.
-_FLAT_KEYS = {"camera_elevation_deg": ("camera", "elevation_deg"), "camera_azimuth_deg": ("camera", "azimuth_deg"),
-              "camera_distance": ("camera", "distance"), "fov_deg": ("camera", "fov_deg"),
-              "light_elevation_deg": ("light", "elevation_deg"), "light_azimuth_deg": ("light", "azimuth_deg"),
-              "light_distance": ("light", "distance"),
-              "environment_radiance": ("environment", "radiance"), "environment_file": ("environment", "file")}
 
 
 @dataclass(frozen=True)
@@ -75,22 +69,19 @@ class BRDFSphereScene:
         """The scene from JSON; files with flat camera, light and environment keys (before the shared
         specs) load as before: ``point_light_intensity`` I at ``light_distance`` d is E = I / d², and an
         environment file was scaled by ``environment_radiance``."""
-        from scatterlab.render.scenes.description import fields_from_dict, regroup
+        from scatterlab.render.scenes.description import fields_from_dict
 
         if isinstance(data, dict):
             data = dict(data)
             if isinstance(data.get("camera"), str):  # the projection, before the camera had its own object
                 data["projection"] = data.pop("camera")
             legacy_intensity = data.pop("point_light_intensity", None)
-            data = regroup(data, _FLAT_KEYS, where)
+            data = read_flat_parts(data, where, {"light_distance": ("light", "distance")})
             if legacy_intensity is not None:
                 light = data.setdefault("light", {})
                 distance = light.get("distance", cls.light.distance) if isinstance(light, dict) else 1.0
                 if isinstance(light, dict) and isinstance(legacy_intensity, (int, float)) and distance:
                     data["light"] = {**light, "irradiance_w_per_m2": float(legacy_intensity) / float(distance) ** 2}
-            environment = data.get("environment")
-            if isinstance(environment, dict) and environment.get("file") and "scale" not in environment:
-                data["environment"] = {"file": environment["file"], "scale": environment.get("radiance") or 1.0}
         return fields_from_dict(cls, data, where)
 
 

@@ -119,6 +119,25 @@ class EnvironmentSpec:
         return None
 
 
+#: The flat keys of scene files written before the shared parts (translucent object, BRDF sphere).
+FLAT_KEYS = {"camera_elevation_deg": ("camera", "elevation_deg"), "camera_azimuth_deg": ("camera", "azimuth_deg"),
+             "camera_distance": ("camera", "distance"), "fov_deg": ("camera", "fov_deg"),
+             "light_elevation_deg": ("light", "elevation_deg"), "light_azimuth_deg": ("light", "azimuth_deg"),
+             "environment_radiance": ("environment", "radiance"), "environment_file": ("environment", "file")}
+
+
+def read_flat_parts(data: dict, where: str, moves: dict[str, tuple[str, str]]) -> dict:
+    """An older file's flat keys (:data:`FLAT_KEYS` and a kind's ``moves``) in their parts, with their old
+    meaning: an environment file was scaled by ``environment_radiance`` (1 when it was 0)."""
+    from scatterlab.render.scenes.description import regroup
+
+    data = regroup(data, {**FLAT_KEYS, **moves}, where)
+    environment = data.get("environment")
+    if isinstance(environment, dict) and environment.get("file") and "scale" not in environment:
+        data["environment"] = {"file": environment["file"], "scale": environment.get("radiance") or 1.0}
+    return data
+
+
 #: Albedo of the checkerboard backdrop's dark squares (the light ones have the backdrop albedo).
 CHECKER_DARK_ALBEDO = 0.05
 

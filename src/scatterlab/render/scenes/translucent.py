@@ -39,7 +39,8 @@ from scatterlab.materials.measured import material
 from scatterlab.render.scenes.building import dielectric, homogeneous_medium
 from scatterlab.render.scenes.objects import FLOOR_GAP, SHAPES, object_height, solid, solid_mesh, user_mesh
 from scatterlab.render.scenes.contract import SceneKind, move_orbit_camera, orbit_structure
-from scatterlab.render.scenes.specs import LIGHT_KINDS, EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec
+from scatterlab.render.scenes.specs import (LIGHT_KINDS, EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec,
+                                           read_flat_parts)
 
 #: The main light's kinds (``none``: the environment alone).
 LIGHTS = LIGHT_KINDS
@@ -59,12 +60,6 @@ LIGHT_DISTANCE = 4.0
 #: The closest a camera may come to the object's centre, in object sizes.
 CAMERA_MIN_DISTANCE = 0.6
 
-#: Keys of files written before the scene had a camera, light and environment of their own.
-_FLAT_KEYS = {"camera_elevation_deg": ("camera", "elevation_deg"), "camera_azimuth_deg": ("camera", "azimuth_deg"),
-              "camera_distance": ("camera", "distance"), "fov_deg": ("camera", "fov_deg"),
-              "light_elevation_deg": ("light", "elevation_deg"), "light_azimuth_deg": ("light", "azimuth_deg"),
-              "irradiance_w_per_m2": ("light", "irradiance_w_per_m2"),
-              "environment_radiance": ("environment", "radiance"), "environment_file": ("environment", "file")}
 
 
 @dataclass(frozen=True)
@@ -126,17 +121,15 @@ class TranslucentScene:
     def from_json(cls, data: Any, where: str) -> TranslucentScene:
         """The scene from JSON; files with flat camera, light and environment keys (before the
         shared specs) load as before (an environment file was scaled by ``environment_radiance``)."""
-        from scatterlab.render.scenes.description import fields_from_dict, regroup
+        from scatterlab.render.scenes.description import fields_from_dict
 
         if isinstance(data, dict):
             data = dict(data)
             if isinstance(data.get("light"), str):  # the light's kind, before the light had its own object
                 kind = data.pop("light")
                 data["light_kind"] = "none" if kind == "environment" else kind
-            data = regroup(data, {**_FLAT_KEYS, "light_kind": ("light", "kind")}, where)
-            environment = data.get("environment")
-            if isinstance(environment, dict) and environment.get("file") and "scale" not in environment:
-                data["environment"] = {"file": environment["file"], "scale": environment.get("radiance") or 1.0}
+            data = read_flat_parts(data, where, {"irradiance_w_per_m2": ("light", "irradiance_w_per_m2"),
+                                                 "light_kind": ("light", "kind")})
         return fields_from_dict(cls, data, where)
 
 
