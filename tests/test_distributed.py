@@ -147,7 +147,9 @@ def test_ctrl_c_keeps_finished_renders_and_the_same_command_resumes(tmp_path, ex
     command = [sys.executable, "-m", "scatterlab", "sweep", "render", *executor, "--vary",
                "concentration=0.1,0.3,0.6,1,1.5,2,3,4", "--spp", "64", "--width", "48", "--height", "36", "--quiet",
                "--out", str(store), "--json"]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # in a session of its own: nothing the command or its Ray cluster does on Ctrl-C reaches the test's worker
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and not (store / MANIFEST).is_file():
         time.sleep(0.2)
@@ -158,7 +160,7 @@ def test_ctrl_c_keeps_finished_renders_and_the_same_command_resumes(tmp_path, ex
     summary = json.loads(out)
     assert summary["interrupted"] and 1 <= summary["rendered"] < 8
     assert not [p for p in (store / "renders").iterdir() if p.name.startswith(".")]  # no partial files
-    resumed = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    resumed = subprocess.run(command, capture_output=True, text=True, timeout=600, start_new_session=True)
     assert resumed.returncode == 0, resumed.stderr
     final = json.loads(resumed.stdout)
     assert final["skipped"] == summary["rendered"] and final["rendered"] == 8 - summary["rendered"]
