@@ -176,7 +176,7 @@ def run_render(args: argparse.Namespace) -> int:
     if args.painting:
         return _render_painting(args)
     read_merl(args.file)  # a clear error for a bad file before Mitsuba starts
-    from scatterlab.render.scenes.specs import EnvironmentSpec
+    from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitLightSpec
 
     radiance = args.environment_radiance if args.environment_radiance is not None else (
         1.0 if args.environment else 0.3)
@@ -184,7 +184,7 @@ def run_render(args: argparse.Namespace) -> int:
         radiance=radiance)
     default = BRDFSphereScene()
     light = replace(default.light, elevation_deg=args.light_elevation, azimuth_deg=args.light_azimuth,
-                    irradiance_w_per_m2=args.light_intensity / default.light.distance ** 2)
+                    irradiance_w_per_m2=OrbitLightSpec.irradiance_of(args.light_intensity, default.light.distance))
     description = BRDFSphereScene(
         material_file=str(args.file), interpolation=args.interpolation, sampling=args.sampling, rgb=args.rgb,
         environment=environment, light=light,

@@ -77,11 +77,12 @@ class BRDFSphereScene:
                 data["projection"] = data.pop("camera")
             legacy_intensity = data.pop("point_light_intensity", None)
             data = read_flat_parts(data, where, {"light_distance": ("light", "distance")})
-            if legacy_intensity is not None:
-                light = data.setdefault("light", {})
-                distance = light.get("distance", cls.light.distance) if isinstance(light, dict) else 1.0
-                if isinstance(light, dict) and isinstance(legacy_intensity, (int, float)) and distance:
-                    data["light"] = {**light, "irradiance_w_per_m2": float(legacy_intensity) / float(distance) ** 2}
+            light = data.get("light", {})
+            if isinstance(legacy_intensity, (int, float)) and isinstance(light, dict):
+                distance = light.get("distance", cls.light.distance)  # the light's own checks judge a bad one
+                if isinstance(distance, (int, float)) and distance > 0:
+                    irradiance = OrbitLightSpec.irradiance_of(legacy_intensity, distance)
+                    data["light"] = {**light, "irradiance_w_per_m2": irradiance}
         return fields_from_dict(cls, data, where)
 
 

@@ -48,6 +48,12 @@ def homogeneous_medium(mi, sigma_s: np.ndarray, sigma_a: np.ndarray, g: float, w
     return mi.load_dict({"type": "homogeneous", **values, "scale": scale, "phase": {"type": "hg", "g": float(g)}})
 
 
+def volume_object(mi, sigma_s: np.ndarray, sigma_a: np.ndarray, g: float, eta: float) -> tuple:
+    """(boundary BSDF, interior medium) of an object rendered as the volume ground truth: a homogeneous
+    medium (σs, σa in m⁻¹, Henyey–Greenstein g) inside a smooth dielectric of relative index ``eta``."""
+    return dielectric(mi, eta, 1.0), homogeneous_medium(mi, np.asarray(sigma_s, float), np.asarray(sigma_a, float), g)
+
+
 def white_radiance(value: float) -> dict:
     """A white emitter's radiance: RGB (value, value, value) — the working space's equal-energy white — or, in
     a spectral variant, the same equal-energy (flat) spectrum (Mitsuba would turn RGB white into D65)."""

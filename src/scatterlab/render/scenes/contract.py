@@ -75,7 +75,5 @@ def move_orbit_camera(scene: Any, camera: OrbitCameraSpec, target: np.ndarray, u
 
     mi = mitsuba()
     params = mi.traverse(scene)
-    to_world = mi.ScalarTransform4f().look_at(origin=camera.eye(target, unit).tolist(),
-                                              target=np.asarray(target, float).tolist(), up=[0, 0, 1])
-    params["sensor.to_world"] = mi.AffineTransform4f(to_world.matrix)
+    params["sensor.to_world"] = mi.AffineTransform4f(camera.to_world(mi, target, unit).matrix)
     params.update()

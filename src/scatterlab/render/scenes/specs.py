@@ -38,14 +38,18 @@ class OrbitCameraSpec:
         """The camera's position for a target and the kind's length unit (in metres)."""
         return orbit(np.asarray(target, float), self.distance * unit, self.elevation_deg, self.azimuth_deg)
 
+    def to_world(self, mi: Any, target: np.ndarray, unit: float = 1.0) -> Any:
+        """The sensor's transform: at :meth:`eye`, looking at ``target``, z up."""
+        return mi.ScalarTransform4f().look_at(origin=self.eye(target, unit).tolist(),
+                                              target=np.asarray(target, float).tolist(), up=[0, 0, 1])
+
     def sensor_dict(self, mi: Any, target: np.ndarray, width: int, height: int, *, unit: float = 1.0,
                     pixel_filter: str = "box", near_clip: float | None = 1e-3) -> dict:
         """Mitsuba's perspective sensor with an RGB film (box filter: each pixel the mean of its own
         samples); ``near_clip`` in the kind's unit (None: Mitsuba's default, 0.01 m)."""
         clip = {} if near_clip is None else {"near_clip": near_clip * unit}
         return {"type": "perspective", "fov": self.fov_deg, "fov_axis": "x", **clip,
-                "to_world": mi.ScalarTransform4f().look_at(origin=self.eye(target, unit).tolist(),
-                                                           target=np.asarray(target, float).tolist(), up=[0, 0, 1]),
+                "to_world": self.to_world(mi, target, unit),
                 "film": {"type": "hdrfilm", "width": int(width), "height": int(height), "pixel_format": "rgb",
                          "rfilter": {"type": pixel_filter}},
                 "sampler": {"type": "independent", "sample_count": 4}}
@@ -87,6 +91,12 @@ class OrbitLightSpec:
     def intensity(self, unit: float = 1.0) -> float:
         """W/sr of a point light with this irradiance at the target: I = E d²."""
         return self.irradiance_w_per_m2 * (self.distance * unit) ** 2
+
+    @staticmethod
+    def irradiance_of(intensity_w_per_sr: float, distance_m: float) -> float:
+        """The irradiance E = I / d² a point light of intensity I gives at distance d (:meth:`intensity`'s
+        inverse)."""
+        return float(intensity_w_per_sr) / float(distance_m) ** 2
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ import numpy as np
 from scatterlab._validate import check_fields
 from scatterlab.errors import ScatterLabError
 from scatterlab.materials.measured import material as measured_material
-from scatterlab.render.scenes.building import dielectric, homogeneous_medium
+from scatterlab.render.scenes.building import dielectric, volume_object
 from scatterlab.render.scenes.contract import SceneKind, move_orbit_camera, orbit_structure
 from scatterlab.render.scenes.objects import FLOOR_GAP, SHAPES, object_height, solid_mesh, user_mesh
 from scatterlab.render.scenes.specs import EnvironmentSpec, OrbitCameraSpec, StudioSpec
@@ -114,9 +114,8 @@ def _object(mi: Any, index: int, spec: TabletopObject) -> Any:
         bsdf = mi.load_dict({"type": "merl", "filename": spec.material_file})
     else:
         medium = measured_material(spec.material).medium(spec.material_scale)
-        interior = homogeneous_medium(mi, np.asarray(medium.sigma_s), np.asarray(medium.sigma_a) * spec.absorption_scale,
-                                      float(np.mean(medium.g)))
-        bsdf = dielectric(mi, medium.eta, 1.0)
+        bsdf, interior = volume_object(mi, medium.sigma_s, np.asarray(medium.sigma_a) * spec.absorption_scale,
+                                       float(np.mean(medium.g)), medium.eta)
     name = f"object_{index}"
     if spec.shape == "mesh":
         return user_mesh(mi, spec.mesh_file, spec.size_m, bsdf, interior, shape_id=name, turn_deg=spec.turn_deg,

@@ -36,7 +36,7 @@ from scatterlab.errors import ScatterLabError
 from scatterlab.geometry import TriangleMesh
 from scatterlab.geometry.solids import CANDLE_WALL, candle_light_position
 from scatterlab.materials.measured import material
-from scatterlab.render.scenes.building import dielectric, homogeneous_medium
+from scatterlab.render.scenes.building import volume_object
 from scatterlab.render.scenes.objects import FLOOR_GAP, SHAPES, object_height, solid, solid_mesh, user_mesh
 from scatterlab.render.scenes.contract import SceneKind, move_orbit_camera, orbit_structure
 from scatterlab.render.scenes.specs import (LIGHT_KINDS, EnvironmentSpec, OrbitCameraSpec, OrbitLightSpec,
@@ -290,9 +290,8 @@ def scene_dict(description: TranslucentScene, *, method: str = "reference", esti
         if method == "maps":
             integrator = {"type": "sss_maps", "max_depth": max_depth or 4}
     else:
-        interior = homogeneous_medium(mi, np.asarray(medium.sigma_s), np.asarray(medium.sigma_a),
-                                      float(np.mean(medium.g)))
-        obj = object_shape(mi, description, dielectric(mi, medium.eta, 1.0), interior)
+        bsdf, interior = volume_object(mi, medium.sigma_s, medium.sigma_a, float(np.mean(medium.g)), medium.eta)
+        obj = object_shape(mi, description, bsdf, interior)
         integrator = {"type": "volpath_mnee", "max_depth": max_depth or 1024, "max_interfaces": 4}
     size = description.size_m
     scene: dict[str, Any] = {
