@@ -34,7 +34,7 @@ async def drive(app, token: str, requests, clients: int, seconds: float) -> dict
     import aiohttp
     from aiohttp import web
 
-    runner = web.AppRunner(app)
+    runner = web.AppRunner(app, handler_cancellation=True)  # as scatterlab.webapp.run serves
     await runner.setup()
     site = web.TCPSite(runner, "127.0.0.1", 0)
     await site.start()
@@ -101,6 +101,7 @@ async def run_viewer(clients: int, seconds: float) -> dict:
     from scatterlab.viewer.server import Viewer
 
     viewer = Viewer(LiquidGlassScene(), width=80, height=60, token="load-test", spp_per_pass=1)
+    viewer.photo = np.full((60, 80, 3), 0.5)  # comparisons from the first request on (uploads replace it)
     try:
         return {"app": "viewer", **await drive(viewer.app(), "load-test", viewer_requests(), clients, seconds)}
     finally:

@@ -14,7 +14,9 @@ own browser may do, as Jupyter Server and TensorBoard promise for their local se
   :class:`ScatterLabError` is a 400 with its message, any other failure a 500 — a bad request never takes
   the server down. Request bodies are bounded; heavy work (renders, decodes, mesh processing) runs one job
   at a time through a :class:`WorkGate`, and a request that would wait behind too many others gets a 503
-  with ``Retry-After`` at once instead of piling up. Ctrl-C stops cleanly.
+  with ``Retry-After`` at once instead of piling up. A client that disconnects cancels its request: a
+  queued job never starts, and a job run through :func:`cancellable` stops at its next step. Each app
+  documents the range of every numeric input as :class:`Limit` rows. Ctrl-C stops cleanly.
 """
 
 from __future__ import annotations
@@ -24,7 +26,9 @@ import contextlib
 import json
 import secrets
 import sys
-from typing import AsyncIterator, Callable
+import threading
+from dataclasses import dataclass
+from typing import AsyncIterator, Callable, Iterable
 from urllib.parse import urlsplit
 
 from scatterlab.errors import ScatterLabError
@@ -133,8 +137,47 @@ async def read_body(request: web.Request, limit: int, what: str) -> bytes:
     return body
 
 
+@dataclass(frozen=True)
+class Limit:
+    """The documented range of one numeric input of one endpoint (``low``/``high`` inclusive unless
+    ``note`` says otherwise); each app lists its own from the constants its handlers check."""
+
+    endpoint: str
+    field: str
+    low: float | int | str
+    high: float | int | str
+    unit: str = ""
+    note: str = ""
+
+
+def limits_table(limits: Iterable[Limit]) -> str:
+    """The limits as a Markdown table (the block between ``<!-- limits -->`` markers in the app's manual)."""
+    number = lambda v: f"{v:,}" if isinstance(v, int) and not isinstance(v, bool) else f"{v:g}" \
+        if isinstance(v, float) else str(v)  # noqa: E731
+    rows = ["| endpoint | field | from | to | unit | note |", "|---|---|---|---|---|---|"]
+    rows += [f"| `{l.endpoint}` | `{l.field}` | {number(l.low)} | {number(l.high)} | {l.unit} | {l.note} |"
+             for l in limits]
+    return "\n".join(rows) + "\n"
+
+
+async def cancellable(job: Callable[[threading.Event], object]) -> object:
+    """``job(cancelled)`` in a worker thread. When the request that awaits it is cancelled (its client went
+    away), ``cancelled`` is set — a job that works in steps stops at the next — and the caller still waits
+    for the thread to finish, so a :class:`WorkGate` slot is never released while its job runs."""
+    cancelled = threading.Event()
+    future = asyncio.get_running_loop().run_in_executor(None, job, cancelled)
+    try:
+        return await asyncio.shield(future)
+    except asyncio.CancelledError:
+        cancelled.set()
+        with contextlib.suppress(Exception):
+            await future
+        raise
+
+
 def run(app: web.Application, *, host: str, port: int, title: str, token: str | None) -> None:
     """Serve ``app`` until Ctrl-C, printing its address (with the token) to stderr."""
     url = f"http://{'[' + host + ']' if ':' in host else host}:{port}/" + (f"?token={token}" if token else "")
     print(f"{title} at {url}  (Ctrl-C to stop)", file=sys.stderr, flush=True)
-    web.run_app(app, host=host, port=port, print=None, handle_signals=True)
+    # a client that goes away cancels its request: a queued job never starts, a stepped one stops
+    web.run_app(app, host=host, port=port, print=None, handle_signals=True, handler_cancellation=True)

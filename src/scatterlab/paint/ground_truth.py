@@ -27,6 +27,12 @@ from scatterlab.paint.brdf_atlas import PaintMaterial
 from scatterlab.paint.painting import Painting
 
 
+#: The ranges a page's view is checked against (the paint server's documented limits).
+FOV_Y_DEG = (1.0, 150.0)
+IMAGE_SIDE_PX = (16, 4096)
+LIGHT_INTENSITY_W_PER_SR = (0.0, 1e9)
+
+
 @dataclass(frozen=True)
 class PageView:
     """What the page shows: a pinhole camera (vertical field of view), the object's 4 × 4 placement
@@ -49,15 +55,20 @@ class PageView:
                 raise ScatterLabError(f"view.{name} must be three finite numbers")
         if np.allclose(self.eye, self.target):
             raise ScatterLabError("view.eye and view.target must differ")
-        if not 1 <= self.fov_y_deg <= 150:
-            raise ScatterLabError(f"view.fov_y_deg must be in [1, 150], got {self.fov_y_deg!r}")
-        if not (16 <= self.width <= 4096 and 16 <= self.height <= 4096):
-            raise ScatterLabError(f"the image is 16 to 4096 pixels a side, got {self.width}×{self.height}")
+        low, high = FOV_Y_DEG
+        if not low <= self.fov_y_deg <= high:
+            raise ScatterLabError(f"view.fov_y_deg must be in [{low:g}, {high:g}], got {self.fov_y_deg!r}")
+        low, high = IMAGE_SIDE_PX
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise ScatterLabError(f"view.{name} must be a whole number of pixels, {low} to {high}, got {value!r}")
         matrix = np.asarray(self.object_to_world, float)
         if matrix.shape != (16,) or not np.all(np.isfinite(matrix)) or abs(np.linalg.det(matrix.reshape(4, 4)[:3, :3])) < 1e-12:
             raise ScatterLabError("view.object_to_world must be 16 finite numbers of an invertible placement")
-        if not 0 <= self.light_intensity <= 1e9:
-            raise ScatterLabError(f"view.light_intensity must be in [0, 1e9], got {self.light_intensity!r}")
+        low, high = LIGHT_INTENSITY_W_PER_SR
+        if not low <= self.light_intensity <= high:
+            raise ScatterLabError(f"view.light_intensity must be in [{low:g}, {high:g}], got {self.light_intensity!r}")
 
     @classmethod
     def from_dict(cls, data: object) -> "PageView":

@@ -34,6 +34,7 @@ import io
 import json
 import re
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -45,18 +46,48 @@ from scatterlab.paint.ambient import shader_coefficients
 from scatterlab.paint.environment import Environment
 from scatterlab.paint.brdf_atlas import ATLAS_SHAPE, DEFAULT_C, PaintMaterial, atlas
 from scatterlab.paint.painting import DEFAULT_TEXTURE_SIZE, MAX_MATERIALS, Painting
-from scatterlab.webapp import WorkGate, guard, new_token, read_body, run, web
+from scatterlab.paint.ground_truth import FOV_Y_DEG, IMAGE_SIDE_PX, LIGHT_INTENSITY_W_PER_SR
+from scatterlab.paint.texels import MAX_SIZE, MIN_SIZE
+from scatterlab.webapp import Limit, WorkGate, cancellable, guard, new_token, read_body, run, web
 
 STATIC = Path(__file__).parent / "static"
 VENDOR = STATIC / "vendor"
 MAX_MERL_BYTES = 40 * 2**20
 MAX_MESH_BYTES = 64 * 2**20
 MAX_TRUTH_PASSES = 64
+MAX_VIEW_BYTES = 64 * 1024
+MAX_EXPOSURE = 1e6
 #: The most triangles an uploaded mesh may have (the page keeps every one in WebGL buffers).
 MAX_MESH_TRIANGLES = 4_000_000
 TRUTH_SPP_PER_PASS = 4
 MESH_SUFFIXES = (".ply", ".obj", ".glb", ".gltf", ".stl")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
+
+def limits() -> tuple[Limit, ...]:
+    """Every numeric input of every endpoint and its range (docs/paint.md's table is generated from it)."""
+    return (
+        Limit("POST /api/truth", "body", 0, MAX_VIEW_BYTES, "bytes", "a JSON object"),
+        Limit("POST /api/truth", "view.fov_y_deg", *FOV_Y_DEG, "°", "vertical field of view"),
+        Limit("POST /api/truth", "view.width", *IMAGE_SIDE_PX, "px", "whole pixels"),
+        Limit("POST /api/truth", "view.height", *IMAGE_SIDE_PX, "px", "whole pixels"),
+        Limit("POST /api/truth", "view.light_intensity", *LIGHT_INTENSITY_W_PER_SR, "W/sr"),
+        Limit("POST /api/truth", "view.eye, target, up, light_position", "finite", "finite", "m", "three numbers each"),
+        Limit("POST /api/truth", "view.object_to_world", "finite", "finite", "", "16 numbers, an invertible placement"),
+        Limit("POST /api/truth", "exposure", 0.0, MAX_EXPOSURE, "", "exclusive at both ends"),
+        Limit("POST /api/truth", "tone", 0, 1, "", "0 clip, 1 Reinhard"),
+        Limit("POST /api/truth", "environment", 0, "environments − 1", "", "an index"),
+        Limit("POST /api/truth", "passes", 1, MAX_TRUTH_PASSES, "passes", f"{TRUTH_SPP_PER_PASS} spp each"),
+        Limit("GET /api/material/{index}/…", "index", 0, "materials − 1", "", "atlas.bin, swatch.png"),
+        Limit("GET /api/environment/{index}.bin", "index", 0, "environments − 1"),
+        Limit("POST /api/material", "body", 0, MAX_MERL_BYTES, "bytes", "exactly a MERL table's size"),
+        Limit("POST /api/material", "materials", 1, MAX_MATERIALS, "materials", "the palette, uploads included"),
+        Limit("POST /api/mesh", "body", 0, MAX_MESH_BYTES, "bytes", ", ".join(MESH_SUFFIXES)),
+        Limit("POST /api/mesh", "triangles", 1, MAX_MESH_TRIANGLES, "triangles"),
+        Limit("POST /api/mesh", "texture size", MIN_SIZE, MAX_SIZE, "texels a side", "`--texture-size`, for meshes with UVs"),
+        Limit("PUT /api/labels", "body", "2 × sites", "2 × sites", "bytes", "one uint16 per vertex or texel"),
+        Limit("PUT /api/labels", "label", 0, "materials − 1", "", "each site's"),
+        Limit("POST /api/save, /api/load, /api/material", "name", 1, 64, "characters", "letters, digits, '.', '_', '-'"),
+    )
 
 
 def _name(value: str | None, what: str) -> str:
@@ -166,8 +197,10 @@ class PaintApp:
         self.painting = Painting(loaded.mesh, palette, remap[loaded.labels], sources=self.painting.sources,
                                  texture_size=loaded.texture_size)
 
-    def truth(self, view, environment: int, passes: int):
-        """The path-traced image (working RGB) of ``view`` after ``passes`` more passes, and its spp."""
+    def truth(self, view, environment: int, passes: int, cancelled: threading.Event | None = None):
+        """The path-traced image (working RGB) of ``view`` after ``passes`` more passes, and its spp. When
+        ``cancelled`` is set (the client went away) it stops after the pass under way; what is accumulated
+        serves the next request."""
         from scatterlab.paint.ground_truth import SceneFiles, scene_dict
         from scatterlab.render.plugins import load_error, register
         from scatterlab.render.progressive import ProgressiveRenderer
@@ -186,7 +219,10 @@ class PaintApp:
                 raise load_error(exc) from None
             self._truth = (key, ProgressiveRenderer(scene, spp_per_pass=TRUTH_SPP_PER_PASS), files)
         renderer = self._truth[1]
+        image = None
         for _ in range(passes):
+            if cancelled is not None and cancelled.is_set():
+                return None, renderer.spp
             image = renderer.render_pass()
         return image.copy(), renderer.spp
 
@@ -275,7 +311,7 @@ class PaintApp:
         return web.json_response(self.state())
 
     async def put_labels(self, request: web.Request) -> web.Response:
-        self.set_labels(await read_body(request, 2 * self.painting.site_count + 1, "the labels"))
+        self.set_labels(await read_body(request, 2 * self.painting.site_count + 1, "a label upload"))
         return web.json_response({"ok": True})
 
     async def post_save(self, request: web.Request) -> web.Response:
@@ -295,20 +331,22 @@ class PaintApp:
         from scatterlab.paint.ground_truth import PageView
 
         try:
-            data = json.loads(await read_body(request, 64 * 1024, "a view"))
+            data = json.loads(await read_body(request, MAX_VIEW_BYTES, "a view"))
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise ScatterLabError(f"the request is not JSON: {exc}") from None
         if not isinstance(data, dict):
             raise ScatterLabError("the request is a JSON object")
         view = PageView.from_dict(data.get("view"))
-        exposure, tone = float(data.get("exposure", 1.0)), int(data.get("tone", 1))
-        if not (0 < exposure < 1e6 and tone in (0, 1)):
-            raise ScatterLabError("exposure must be > 0 and tone 0 (clip) or 1 (Reinhard)")
+        exposure, tone = data.get("exposure", 1.0), _integer(data.get("tone", 1), "tone")
+        if isinstance(exposure, bool) or not isinstance(exposure, (int, float)) or not 0 < exposure < MAX_EXPOSURE:
+            raise ScatterLabError(f"exposure must be a number between 0 and {MAX_EXPOSURE:g} (exclusive), got {exposure!r}")
+        if tone not in (0, 1):
+            raise ScatterLabError(f"tone must be 0 (clip) or 1 (Reinhard), got {tone!r}")
         environment, passes = _integer(data.get("environment", 0), "environment"), _integer(data.get("passes", 1), "passes")
         self.environment(environment)
         _check_passes(passes)  # before waiting for the renderer: a refusal is immediate
-        async with self._work.slot("a render"):  # one Mitsuba render at a time
-            image, spp = await asyncio.get_running_loop().run_in_executor(None, self.truth, view, environment, passes)
+        async with self._work.slot("a render"):  # one Mitsuba render at a time; a client gone stops it
+            image, spp = await cancellable(lambda cancelled: self.truth(view, environment, passes, cancelled))
         from scatterlab.color.display import working_to_srgb
 
         linear = np.clip(working_to_srgb(image, encode=False, clip=False), 0, None)

@@ -37,18 +37,41 @@ from scatterlab.viewer import worker
 from scatterlab.viewer.frames import jpeg
 from scatterlab.viewer.state import ViewState
 from scatterlab.viewer.translucent import TranslucentViewState
-from scatterlab.webapp import WorkGate, guard, new_token, read_body, run, web
+from scatterlab.webapp import Limit, WorkGate, guard, new_token, read_body, run, web
 
 MAX_UPLOAD_BYTES = 32 * 1024 * 1024
 #: A photograph's largest size, read from its header before it is decoded (a 32 MB PNG can hold gigabytes).
 MAX_PHOTO_PIXELS = 64_000_000
 MAX_RECIPE_BYTES = 256 * 1024
+MAX_MESSAGE_BYTES = 64 * 1024
 IMAGE_MAGIC = {b"\x89PNG": ".png", b"\xff\xd8\xff": ".jpg", b"II*\x00": ".tif", b"MM\x00*": ".tif", b"v/1\x01": ".exr"}
 STATIC = Path(__file__).parent / "static"
 
 
 #: The scene kinds the viewer shows, with the state its page edits.
 MODES = {"liquid": ViewState, "translucent": TranslucentViewState}
+
+
+def limits() -> tuple[Limit, ...]:
+    """Every numeric input of every endpoint and its range (docs/viewer.md's table is generated from it):
+    the page's state changes in each mode (a liquid's parameters from its own metadata), uploads, patches."""
+    from scatterlab.viewer import state, translucent
+
+    change = "WS /ws"
+    rows = [Limit(change, "message", 0, MAX_MESSAGE_BYTES, "bytes", "one JSON state change")]
+    rows += [Limit(change, name, low, high, unit[0] if unit else "", "liquid mode")
+             for name, (low, high, *unit) in state.RANGES.items()]
+    for liquid in liquid_names():
+        rows += [Limit(change, p.name, p.low, p.high, p.unit, f"liquid mode, {liquid}" + (" (true/false)"
+                       if p.describe()["kind"] == "flag" else "") + "; `b.NAME` for the B side")
+                 for p in get_liquid(liquid).parameters]
+    rows += [Limit(change, name, low, high, unit[0] if unit else "", "translucent mode" + ("" if unit else
+                   ", in object sizes")) for name, (low, high, *unit) in translucent.RANGES.items()]
+    return (*rows,
+            Limit("POST /api/photo", "body", 0, MAX_UPLOAD_BYTES, "bytes", "PNG, JPEG, TIFF or EXR"),
+            Limit("POST /api/photo", "pixels", 1, MAX_PHOTO_PIXELS, "pixels", "read from the header before decoding"),
+            Limit("GET /api/compare", "patch", "0,0,1,1", "inside the render", "px", "X,Y,W,H in whole pixels"),
+            Limit("POST /api/recipe", "body", 0, MAX_RECIPE_BYTES, "bytes", "each field checked (docs/liquids.md)"))
 
 
 def viewer_mode(scene: object) -> str:
@@ -198,7 +221,7 @@ class Viewer:
                                   "frame": self.last_frame[0] if self.last_frame else None})
 
     async def websocket(self, request: web.Request) -> web.WebSocketResponse:
-        ws = web.WebSocketResponse(max_msg_size=64 * 1024)
+        ws = web.WebSocketResponse(max_msg_size=MAX_MESSAGE_BYTES)
         await ws.prepare(request)
         self.sockets.add(ws)
         await ws.send_str(json.dumps({"type": "state", "state": self.state.to_dict()}))
