@@ -14,11 +14,12 @@ RUN = DRJIT_LIBLLVM_PATH="$$(cat $(LLVM_PATH_FILE))" $(VENV)/bin
 
 .PHONY: demo test docs setup dist clean
 
-# The default juice (0.8 g/l, 4 days storage), about two minutes on 2 CPU cores.
+# The default juice (0.8 g/l, 4 days storage), about two minutes on 2 CPU cores; out/juice.preview.png is
+# its denoised preview.
 demo: setup
 	mkdir -p out
 	$(RUN)/scatterlab render juice --concentration 0.8 --storage-days 4 --width 400 --height 300 \
-		--spp 4096 --time-limit 110 --out out/juice.png --overwrite
+		--spp 4096 --time-limit 110 --out out/juice.png --overwrite --denoise
 
 test: setup
 	tools/ensure-chromium.sh

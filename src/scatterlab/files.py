@@ -80,3 +80,25 @@ def read_json(path: str | os.PathLike, what: str) -> Any:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise ScatterLabError(f"{source} is not valid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from None
+
+
+#: The PNG text chunk that marks a denoised preview (:func:`scatterlab.render.io.write_preview_png`).
+PREVIEW_KEY = "ScatterLab"
+PREVIEW_VALUE = "denoised preview (Open Image Denoise): for looking only, never for compare or fit"
+
+
+def refuse_preview(path: str | os.PathLike) -> None:
+    """Raise if ``path`` is a PNG marked as a denoised preview: a denoiser's output is biased, so measuring
+    against a photograph must use the raw render."""
+    if Path(path).suffix.lower() != ".png":
+        return
+    from PIL import Image
+
+    try:
+        with Image.open(path) as image:
+            marked = image.text.get(PREVIEW_KEY) == PREVIEW_VALUE
+    except OSError:
+        return  # not readable as a PNG: the image loader says why
+    if marked:
+        raise ScatterLabError(f"{path} is a denoised preview; compare and fit need the raw render "
+                              "(the .exr or .png written beside it)")

@@ -62,6 +62,7 @@ def register(groups: argparse._SubParsersAction) -> None:
     any_scene.add_argument("--overwrite", action="store_true", help="replace existing output files")
     any_scene.add_argument("--quiet", action="store_true", help="no progress bar")
     any_scene.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    _add_denoise_flag(any_scene)
     any_scene.set_defaults(run=run_scene)
 
     juice_grid = commands.add_parser("juice-grid", help="contact sheet over concentrations × storage periods (Fig. 3)",
@@ -85,7 +86,14 @@ def _add_single_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--height", type=positive_int, default=300, metavar="H")
     parser.add_argument("--out", required=True, metavar="FILE.png|FILE.exr")
     parser.add_argument("--save-scene", metavar="FILE.json", help="also write the scene description as JSON")
+    _add_denoise_flag(parser)
     parser.set_defaults(run=run_liquid)
+
+
+def _add_denoise_flag(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--denoise", action="store_true",
+                        help="also write NAME.preview.png: the image through Open Image Denoise, guided by the "
+                             "albedo and normal seen through the glass (a preview: compare and fit refuse it)")
 
 
 def _add_grid_flags(parser: argparse.ArgumentParser) -> None:
@@ -155,8 +163,10 @@ def run_liquid(args: argparse.Namespace) -> int:
     check_outputs(args.out, overwrite=args.overwrite)
     if args.save_scene:
         save_scene(description, args.save_scene, overwrite=args.overwrite)
+    # OIDN needs each pixel's noise to be its own: a Gaussian filter spreads every sample over its neighbours
     scene = load_scene(description, width=args.width, height=args.height, optics=optics, integrator=args.integrator,
-                       max_depth=_max_depth(args, description), variant=_variant(args))
+                       max_depth=_max_depth(args, description), variant=_variant(args),
+                       pixel_filter="box" if args.denoise else "gaussian")
     return render_and_report(scene, args)
 
 
@@ -170,7 +180,8 @@ def run_scene(args: argparse.Namespace) -> int:
     kind = kind_of(description)
     check_outputs(args.out, overwrite=args.overwrite)
     mitsuba(args.variant)
-    scene = kind.build(description, args.width, args.height)
+    box = {"pixel_filter": "box"} if args.denoise and "pixel_filter" in kind.options else {}  # as run_liquid
+    scene = kind.build(description, args.width, args.height, **box)
     return render_and_report(scene, args, {"kind": kind.name})
 
 

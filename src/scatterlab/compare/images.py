@@ -10,6 +10,7 @@ import numpy as np
 
 from scatterlab.color import srgb_to_working
 from scatterlab.errors import ScatterLabError
+from scatterlab.files import refuse_preview
 
 Encoding = Literal["auto", "linear", "srgb"]
 LINEAR_SUFFIXES = (".exr", ".hdr")
@@ -67,6 +68,7 @@ def load_image(path: str | os.PathLike, *, assume: Encoding = "auto") -> np.ndar
         raise ScatterLabError(f"no such image: {source}")
     if assume not in ("auto", "linear", "srgb"):
         raise ScatterLabError("assume must be 'auto', 'linear' or 'srgb'")
+    refuse_preview(source)
     suffix = source.suffix.lower()
     if suffix == ".exr":
         from scatterlab.exr import read_exr

@@ -10,7 +10,7 @@ import numpy as np
 from scatterlab.color import working_to_srgb
 from scatterlab.errors import ScatterLabError
 from scatterlab import exr
-from scatterlab.files import check_writable, write_atomically
+from scatterlab.files import PREVIEW_KEY, PREVIEW_VALUE, check_writable, write_atomically
 
 IMAGE_SUFFIXES = (".png", ".exr")
 
@@ -50,3 +50,20 @@ def write_image_pair(path: str | os.PathLike, image: np.ndarray, *, overwrite: b
     """Write ``FILE.png`` (sRGB) and ``FILE.exr`` (linear) for the same image."""
     png, exr_path = output_pair(path)
     return write_png(png, image, overwrite=overwrite), exr.write_exr(exr_path, image, overwrite=overwrite)
+
+
+def preview_path(path: str | os.PathLike) -> Path:
+    """Where a render written to ``path`` keeps its denoised preview: ``NAME.preview.png``."""
+    png, _ = output_pair(path)
+    return png.with_name(f"{png.stem}.preview.png")
+
+
+def write_preview_png(path: str | os.PathLike, image: np.ndarray, *, overwrite: bool = False) -> Path:
+    """A denoised preview as a display PNG, marked in a text chunk so that ``compare`` and ``fit`` refuse it."""
+    from PIL import Image, PngImagePlugin
+
+    info = PngImagePlugin.PngInfo()
+    info.add_text(PREVIEW_KEY, PREVIEW_VALUE)
+    pixels = to_srgb8(image)
+    return write_atomically(path, lambda tmp: Image.fromarray(pixels).save(tmp, format="PNG", pnginfo=info),
+                            overwrite=overwrite)
