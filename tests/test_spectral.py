@@ -56,9 +56,8 @@ def test_every_example_renders_in_both_variants(checks):
 
 @pytest.mark.parametrize("variant", ["llvm_ad_rgb", "llvm_ad_spectral"])
 def test_volpath_mnee_passes_a_white_furnace_in_both_variants(checks, variant):
-    """The lossless ball's σt differs 16-fold between channels, so every free flight's channel choice
-    (throughput × albedo, spectral_choice) and its mixture weight are exercised: each channel must still
-    see exactly the environment."""
+    """The lossless ball's σt differs 16-fold between channels, so the hero channel's free flights and the
+    spectral MIS weights are exercised: each channel must still see exactly the environment."""
     passes = np.asarray(checks[variant]["ball_and_sky"])  # (passes, [ball, sky], 3)
     ratio = passes[:, 0] / passes[:, 1]
     error = ratio.std(axis=0, ddof=1) / np.sqrt(len(ratio))

@@ -286,3 +286,26 @@ def test_capped_roulette_keeps_the_expected_weight():
     weight = np.where(alive, factor, 0.0)[kind == 3]
     standard_error = np.sqrt((1 - CAP_SURVIVAL) / CAP_SURVIVAL / weight.size)  # of a Bernoulli(p)/p mean
     assert abs(weight.mean() - 1.0) < 5 * standard_error
+
+
+def test_agrees_with_volpathmis_on_a_chromatic_sphere_in_glass(mi):
+    """An XML scene neither integrator was tuned to (tests/data/chromatic_sphere.xml: σs 1–9 and σt 1–13 per
+    unit length across the channels): the sphere's mean per channel, 16 independent passes each, within
+    z < 3 — with chain NEE, and with path sampling alone (``nee`` off)."""
+    from pathlib import Path
+
+    rows, cols = np.mgrid[:24, :32]
+    sphere = (rows - 11.0) ** 2 + (cols - 15.5) ** 2 < 6.5**2
+    scene = mi.load_file(str(Path(__file__).resolve().parent / "data" / "chromatic_sphere.xml"))
+
+    def passes(integrator: dict, spp: int, seed: int) -> np.ndarray:
+        chosen = mi.load_dict({"max_depth": -1, **integrator})
+        return np.array([np.asarray(mi.render(scene, integrator=chosen, spp=spp, seed=seed + k))[sphere].mean(axis=0)
+                         for k in range(16)])
+
+    stock = passes({"type": "volpathmis"}, 64, 1000)
+    for integrator, spp in (({"type": "volpath_mnee"}, 16), ({"type": "volpath_mnee", "nee": False}, 64)):
+        mnee = passes(integrator, spp, 0)
+        se = np.sqrt(mnee.var(axis=0, ddof=1) / len(mnee) + stock.var(axis=0, ddof=1) / len(stock))
+        z = np.abs(mnee.mean(axis=0) - stock.mean(axis=0)) / se
+        assert np.all(z < 3.0), (integrator, np.round(z, 2), mnee.mean(axis=0), stock.mean(axis=0))

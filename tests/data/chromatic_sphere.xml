@@ -1,6 +1,6 @@
 <!-- A test scene the integrators were not tuned to: a smooth glass sphere (η 1.5) holding an absorbing,
      strongly chromatic medium (σs 1, 3, 9 and σt 1.02, 3.33, 12.9 per unit length), resting on a grey
-     diffuse floor under a tilted area light and a dim sky. tests/test_spectral_choice.py renders it with
+     diffuse floor under a tilted area light and a dim sky. tests/test_volpath_mnee.py renders it with
      volpath_mnee and Mitsuba's volpathmis and compares the sphere's mean per channel. -->
 <scene version="3.0.0">
     <default name="integrator" value="volpath_mnee"/>

@@ -50,17 +50,14 @@ def medium_coefficients(medium: Any, p: Any, wavelengths: Any, active: Any) -> t
     return dr.select(active, sigma_s, 0.0), dr.select(active, sigma_t, 0.0)
 
 
-def escape_probability(sigma_s: Any, distance: Any, probabilities: Any = None) -> Any:
+def escape_probability(sigma_s: Any, distance: Any) -> Any:
     """Probability that the integrator's free-flight sampling crosses ``distance`` unscattered.
 
-    Distances are drawn from σs of a colour channel or wavelength sample chosen with
-    ``probabilities`` (uniform if None; absorption is a weight), so the probability is
-    Σ_c P_c exp(−σs_c d) (one-sample MIS over the channels, Miller et al. 2019 §5;
-    :mod:`~scatterlab.render.integrators.spectral_choice`).
+    Distances are drawn from σs of a uniformly chosen colour channel or wavelength sample
+    (absorption is a weight), so the probability is the channel mean of exp(−σs d) (one-sample
+    MIS over the channels, as in Miller et al. 2019's spectral tracking).
     """
-    if probabilities is None:
-        return dr.mean(dr.exp(-sigma_s * distance))
-    return dr.sum(probabilities * dr.exp(-sigma_s * distance))
+    return dr.mean(dr.exp(-sigma_s * distance))
 
 
 def transfer(dP: Any, dD: Any, D: Any, t: Any, n: Any) -> Any:
@@ -140,8 +137,7 @@ class Chain:
 
 @dr.syntax
 def trace_chain(scene: Any, origin: Any, direction: Any, medium: Any, to_surface: Any, max_distance: Any,
-                max_interfaces: int, active: Any, target: Any = None, target_normal: Any = None,
-                probabilities: Any = None) -> Chain:
+                max_interfaces: int, active: Any, target: Any = None, target_normal: Any = None) -> Chain:
     """Follow ``direction`` from ``origin`` (an Interaction3f) through smooth interfaces.
 
     Lanes with ``to_surface`` land on the first emitter shape they hit; the others (point,
@@ -149,8 +145,7 @@ def trace_chain(scene: Any, origin: Any, direction: Any, medium: Any, to_surface
     ``max_distance``, and only null interfaces may be crossed on the way. Where the chain
     ends (landed, escaped or stopped on a rough surface), its last segment is also
     intersected with the plane through ``target`` with normal ``target_normal``: a chain
-    that misses the emitter still tells Newton's method which way to turn. ``probabilities``:
-    the free flights' channel choice (:func:`escape_probability`).
+    that misses the emitter still tells Newton's method which way to turn.
     """
     target = mi.Point3f(0) if target is None else target
     target_normal = mi.Vector3f(0, 0, 1) if target_normal is None else target_normal
@@ -174,7 +169,7 @@ def trace_chain(scene: Any, origin: Any, direction: Any, medium: Any, to_surface
         sigma_s, sigma_t = medium_coefficients(medium, ray.o, ray.wavelengths, in_medium)
         length = dr.select(si.is_valid(), si.t, dr.minimum(ray.maxt, 1e30))
         transmittance[in_medium] = transmittance * dr.exp(-sigma_t * length)
-        sampling[in_medium] = sampling * escape_probability(sigma_s, length, probabilities)
+        sampling[in_medium] = sampling * escape_probability(sigma_s, length)
 
         hit_emitter = si.is_valid() & (si.shape.emitter() != None)  # noqa: E711
         landed_here = going & dr.select(to_surface, hit_emitter, ~si.is_valid())
@@ -268,11 +263,10 @@ class Solution:
 @dr.syntax
 def solve_chain(scene: Any, origin: Any, seed: Any, target: Any, target_normal: Any, target_emitter: Any,
                 medium: Any, to_surface: Any, max_distance: Any, max_interfaces: int, iterations: int,
-                active: Any, probabilities: Any = None) -> Solution:
+                active: Any) -> Solution:
     """Find ω₀ whose chain from ``origin`` lands on ``target`` (on ``target_emitter``, surface
     normal ``target_normal``) by Newton's method from ``seed`` on where the chain meets the
     target's plane. Lanes without ``to_surface`` only trace ``seed`` (a straight connection).
-    ``probabilities``: the free flights' channel choice (:func:`escape_probability`).
     """
     distance = dr.norm(target - origin.p)
     direction = mi.Vector3f(seed)
@@ -289,7 +283,7 @@ def solve_chain(scene: Any, origin: Any, seed: Any, target: Any, target_normal: 
     halvings = mi.UInt32(0)
     while iterate:
         chain = trace_chain(scene, origin, direction, medium, to_surface, max_distance, max_interfaces, iterate,
-                            target, target_normal, probabilities)
+                            target, target_normal)
         end[iterate] = chain.end
         transmittance[iterate] = chain.transmittance
         sampling[iterate] = chain.sampling

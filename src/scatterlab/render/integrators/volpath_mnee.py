@@ -24,12 +24,11 @@ that reaches an emitter re-runs it — so Newton failures, missed solutions and 
 chains only cost variance, never bias. The MIS denominator p_nee + p_path also keeps
 near-caustic connections (∣det∣ → 0) bounded.
 
-Free-flight distances are sampled from the scattering coefficient of a colour channel
-chosen per flight in proportion to the path's throughput × single-scattering albedo, with
-absorption as a weight and the one-sample balance heuristic over channels
-(:mod:`~scatterlab.render.integrators.spectral_choice`, Chiang et al. 2016 §5): a clear
-absorbing glass never terminates a path, and the long walks of a dense chromatic medium
-keep every band instead of drifting into one (colour speckle).
+Free-flight distances are sampled from the scattering coefficient of one colour channel
+chosen per path, with absorption as a weight, and the path is weighted by the mean of
+all channels' path densities (hero-channel spectral MIS, Miller et al. 2019 §5): a clear
+absorbing glass never terminates a path and chromatic media do not blow up the
+variance of their clearest channel.
 
 Limits: homogeneous media only (checked when the scene is first rendered); chains
 through area emitters on rectangles, disks and meshes (whose positions are sampled by
@@ -47,15 +46,21 @@ import mitsuba as mi
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.integrators.properties import path_depths
 from scatterlab.render.integrators.roulette import play, survival
-from scatterlab.render.integrators.chains import (chain_event, direction_differential, landing_jacobian,
-                                                   medium_coefficients, normal_differential, seed_direction,
-                                                   solve_chain, straight_depth, transfer)
-from scatterlab.render.integrators.spectral_choice import (channel_probabilities, free_flight,
-                                                           uniform_probabilities)
+from scatterlab.render.integrators.chains import (chain_event, direction_differential, escape_probability,
+                                                   landing_jacobian, medium_coefficients, normal_differential,
+                                                   seed_direction, solve_chain, straight_depth, transfer)
 
 #: Two directions closer than this (1 − cos) are the same chain (≈ 4.5 mrad; distinct
 #: solutions differ by tens of degrees, Newton's tolerance moves ω₀ by ≈ 1 mrad).
 SAME_DIRECTION = 1e-5
+
+
+def _channel(spectrum: Any, index: Any) -> Any:
+    """Entry ``index`` of a Spectrum (an RGB channel, or a wavelength sample in spectral variants)."""
+    value = mi.Float(spectrum[0])
+    for i in range(1, dr.size_v(mi.Spectrum)):
+        value[index == i] = spectrum[i]
+    return value
 
 
 #: Chain NEE from a vertex is attempted with probability q = q_phase · q_depth (Russian
@@ -84,6 +89,28 @@ def _depth_probability(medium: Any, ref: Any, depth: Any, active: Any) -> Any:
     """q_depth of the attempt from ``ref`` whose straight line runs ``depth`` through the vertex's medium."""
     _, sigma_t = medium_coefficients(medium, ref.p, ref.wavelengths, active & (medium != None))  # noqa: E711
     return dr.minimum(1.0, dr.exp(-dr.min(sigma_t) * depth) / DEPTH_THRESHOLD)
+
+
+def _free_flight(sampler: Any, medium: Any, ray: Any, si: Any, channel: Any, active: Any) -> tuple:
+    """Sample the next event along ``ray`` in a homogeneous medium from the hero channel's σs.
+
+    Returns (scatters, t, σs, σt, throughput factor, density ratios, escape probability):
+    the throughput factor is the path's f/p for the hero channel, the ratios each
+    channel's density over the hero's (hero-channel spectral MIS, Miller et al. 2019 §5).
+    """
+    in_medium = active & (medium != None)  # noqa: E711 - Dr.Jit pointer comparison
+    sigma_s, sigma_t = medium_coefficients(medium, ray.o, ray.wavelengths, in_medium)
+    sigma_hero = _channel(sigma_s, channel)
+    u = sampler.next_1d(in_medium)
+    t_scatter = dr.select(sigma_hero > 0, -dr.log(dr.maximum(1.0 - u, 1e-30)) / sigma_hero, dr.inf)
+    scatters = in_medium & (t_scatter < si.t)
+    t = dr.select(scatters, t_scatter, dr.minimum(si.t, 1e30))
+    densities = dr.exp(-sigma_s * t) * dr.select(scatters, sigma_s, 1.0)
+    density_hero = _channel(densities, channel)
+    factor = dr.select(in_medium, dr.exp(-sigma_t * t) * dr.select(scatters, sigma_s, 1.0) / density_hero, 1.0)
+    ratios = dr.select(in_medium, densities / density_hero, 1.0)
+    escape = dr.select(in_medium & ~scatters, escape_probability(sigma_s, t), 1.0)
+    return scatters, t, sigma_s, sigma_t, factor, ratios, escape
 
 
 def _medium_interaction(ray: Any, t: Any, medium: Any, sigma_s: Any, sigma_t: Any) -> Any:
@@ -186,9 +213,9 @@ class VolpathMNEE(mi.SamplingIntegrator):
         return dr.select(dr.isfinite(weight), weight, 0.0)
 
     def _next_event(self, scene: Any, sampler: Any, ctx: Any, phase_ctx: Any, mei: Any, si: Any, bsdf: Any,
-                    scatter: Any, rough: Any, medium: Any, vertex: Any, probabilities: Any) -> tuple[Any, Any]:
-        """(contribution / throughput, connected) of chain NEE from a medium or rough surface vertex, whose
-        path-sampled flights would choose their channels with ``probabilities``; nothing without NEE."""
+                    scatter: Any, rough: Any, medium: Any, vertex: Any) -> tuple[Any, Any]:
+        """(contribution / throughput, connected) of chain NEE from a medium or rough surface vertex; nothing
+        without NEE."""
         if not self.nee:
             return mi.Spectrum(0.0), mi.Bool(False)
         ref = dr.zeros(mi.Interaction3f)
@@ -209,8 +236,7 @@ class VolpathMNEE(mi.SamplingIntegrator):
         seed, _ = seed_direction(scene, ref, ds.p, ds.n, self.max_interfaces, vertex & to_surface)
         attempted = phase_stage * depth_stage
         solution = solve_chain(scene, ref, dr.select(to_surface, seed, ds.d), ds.p, ds.n, ds.emitter, vertex_medium,
-                               to_surface, ds.dist * (1 - 1e-4), self.max_interfaces, self.newton_iterations, vertex,
-                               probabilities)
+                               to_surface, ds.dist * (1 - 1e-4), self.max_interfaces, self.newton_iterations, vertex)
         omega, lands = solution.direction, solution.chain
         phase_value, phase_pdf = mei.medium.phase_function().eval_pdf(phase_ctx, mei, omega, vertex & scatter)
         bsdf_value, bsdf_pdf = bsdf.eval_pdf(ctx, si, si.to_local(omega), vertex & rough)
@@ -232,9 +258,12 @@ class VolpathMNEE(mi.SamplingIntegrator):
         ray = mi.Ray3f(ray)
         active = mi.Bool(active)
         L = mi.Spectrum(0.0)
-        beta = mi.Spectrum(1.0)
-        # the free flights' channel choice, set at each vertex from its throughput × albedo
-        probabilities = uniform_probabilities()
+        # Throughput over the hero channel's path density, and every channel's density over it:
+        # the path's weight is throughput / mean(density) = hero / mean(ratios).
+        hero = mi.Spectrum(1.0)
+        ratios = mi.Spectrum(1.0)
+        channels = dr.size_v(mi.Spectrum)  # 3 RGB channels, or the spectral variants' wavelength samples
+        channel = mi.UInt32(dr.minimum(dr.floor(sampler.next_1d(active) * channels), channels - 1))
         eta_product = mi.Float(1.0)
         depth = mi.UInt32(0)
         segments = mi.UInt32(0)  # every ray segment, null crossings too: what the termination cap counts
@@ -254,14 +283,13 @@ class VolpathMNEE(mi.SamplingIntegrator):
         phase_ctx = mi.PhaseFunctionContext(sampler)
 
         while active:
-            # Only the distance first: in a dense medium most flights scatter before the surface, and the
-            # surface interaction (shading frame, its derivatives) is computed for the lanes that reach it.
-            hit = scene.ray_intersect_preliminary(ray, False, active)
-            scatter, t, sigma_s, sigma_t, flight_weight, escape = free_flight(sampler, medium, ray, hit.t,
-                                                                              probabilities, active)
-            si = hit.compute_surface_interaction(ray, mi.RayFlags.All | mi.RayFlags.dNSdUV, active & ~scatter)
-            beta *= flight_weight
+            si = scene.ray_intersect(ray, mi.RayFlags.All | mi.RayFlags.dNSdUV, False, active)
+            scatter, t, sigma_s, sigma_t, factor, ratio, escape = _free_flight(sampler, medium, ray, si, channel,
+                                                                               active)
+            hero *= factor
+            ratios *= ratio
             p_path *= escape
+            beta = hero / dr.mean(ratios)
             moved = active & ~scatter & chain & si.is_valid()
             dPa[moved] = transfer(dPa, dDa, ray.d, si.t, si.n)
             dPb[moved] = transfer(dPb, dDb, ray.d, si.t, si.n)
@@ -280,10 +308,8 @@ class VolpathMNEE(mi.SamplingIntegrator):
             bsdf = si.bsdf(ray)
             rough = surface & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
             vertex = (scatter | rough) & (depth + 1 < self.max_depth)
-            # the channel choice of the flights that leave this vertex (a surface's albedo is left out)
-            leaving = channel_probabilities(beta, dr.select(scatter, sigma_s / dr.maximum(sigma_t, 1e-30), 1.0))
             contribution, connected = self._next_event(scene, sampler, ctx, phase_ctx, mei, si, bsdf, scatter, rough,
-                                                       medium, vertex, leaving)
+                                                       medium, vertex)
             L[connected] = L + beta * contribution
 
             # ---- phase-function and BSDF sampling
@@ -291,12 +317,12 @@ class VolpathMNEE(mi.SamplingIntegrator):
             phase_sample, phase_weight, phase_pdf = phase.sample(phase_ctx, mei, sampler.next_1d(scatter),
                                                                  sampler.next_2d(scatter), scatter)
             scatter &= phase_pdf > 0
-            beta[scatter] = beta * phase_weight
+            hero[scatter] = hero * phase_weight
             depth[scatter] = depth + 1
             bs, bsdf_weight = bsdf.sample(ctx, si, sampler.next_1d(surface), sampler.next_2d(surface), surface)
             surface &= bs.pdf > 0
             out = si.to_world(bs.wo)
-            beta[surface] = beta * bsdf_weight
+            hero[surface] = hero * bsdf_weight
             eta_product[surface] = eta_product * bs.eta
             is_null = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Null)
             depth[surface & ~is_null] = depth + 1
@@ -319,7 +345,6 @@ class VolpathMNEE(mi.SamplingIntegrator):
             x0[starts & ~scatter] = si
             x0_wi[starts] = mei.wi
             x0_in_medium[starts] = scatter
-            probabilities[starts] = leaving
             w0[starts] = new_direction
             p_path[starts] = dr.select(scatter, phase_pdf, bs.pdf)
             e1, e2 = mi.coordinate_system(new_direction)
@@ -334,15 +359,18 @@ class VolpathMNEE(mi.SamplingIntegrator):
             ray[scatter | surface] = dr.select(scatter, mei.spawn_ray(phase_sample), si.spawn_ray(out))
             medium[surface & si.is_medium_transition()] = si.target_medium(out)
             medium0[starts] = medium
+            beta = hero / dr.mean(ratios)
             active &= (scatter | surface) & (depth < self.max_depth) & dr.any(beta != 0.0) & dr.all(dr.isfinite(beta))
-            # Roulette on the path's largest channel weight, never on one that can still reach ≥ 1: a
-            # capped survival probability (Mitsuba's 0.95) would multiply the weight of a long walk by
-            # 1/0.95 per vertex — 10³ after the ~150 vertices of a dense juice. Past rr_cap_depth
-            # segments survival is capped at 0.95 (roulette.py): a lossless trap ends.
+            # Roulette on the largest weight the path can still reach, max_c hero_c / ratio_c (≥ beta/3),
+            # and never on a path that can still reach ≥ 1: the MIS denominator mean(ratios) may
+            # shrink later, and a capped survival probability (Mitsuba's 0.95) multiplies the weight
+            # of a long walk by 1/0.95 per vertex — 10³ after the ~150 vertices of a dense juice.
+            # Past rr_cap_depth segments survival is capped at 0.95 (roulette.py): a lossless trap ends.
+            potential = dr.max(dr.select(ratios > 0, hero / ratios, 0.0))
             segments += 1
-            active, boost = play(sampler, survival(dr.max(beta) * dr.square(eta_product), depth, segments,
+            active, boost = play(sampler, survival(potential * dr.square(eta_product), depth, segments,
                                                    self.rr_depth, self.cap_depth), active)
-            beta *= boost
+            hero *= boost
 
         return L, mi.Bool(True), []
 
