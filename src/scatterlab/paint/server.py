@@ -219,7 +219,6 @@ class PaintApp:
                 raise load_error(exc) from None
             self._truth = (key, ProgressiveRenderer(scene, spp_per_pass=TRUTH_SPP_PER_PASS), files)
         renderer = self._truth[1]
-        image = None
         for _ in range(passes):
             if cancelled is not None and cancelled.is_set():
                 return None, renderer.spp
