@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from scatterlab.bssrdf import MODELS, Medium
-from scatterlab.bssrdf.dipoles import PARAMETERS
+from scatterlab.bssrdf.models import PARAMETERS
 from scatterlab.bssrdf.ops import drjit_ops, drjit_parameters
 from scatterlab.bssrdf.reference import simulate
 from scatterlab.materials.measured import material

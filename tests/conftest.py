@@ -18,6 +18,24 @@ def _own_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
 
 
+#: Photons per tabulated-BSSRDF table node in the tests: enough for their statistics, cheap to build.
+TABLE_WALKS = 8000
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _bssrdf_tables(tmp_path_factory):
+    """The tabulated BSSRDF's nodes in a session folder (never the user's cache), built with few walks."""
+    from scatterlab.bssrdf import tables, tabulated
+
+    saved = (tables.SETTINGS.walks, tables.SETTINGS.folder, tables.SETTINGS.progress)
+    tables.SETTINGS.walks, tables.SETTINGS.folder = TABLE_WALKS, tmp_path_factory.mktemp("bssrdf-tables")
+    tables.SETTINGS.progress = False
+    tabulated.reset_table()
+    yield
+    tables.SETTINGS.walks, tables.SETTINGS.folder, tables.SETTINGS.progress = saved
+    tabulated.reset_table()
+
+
 @pytest.fixture
 def cli(capsys):
     """Run ``scatterlab ARGS`` in-process; returns (exit code, stdout, stderr)."""

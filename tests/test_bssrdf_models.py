@@ -185,7 +185,7 @@ def test_bad_media_are_rejected(kwargs):
 
 @pytest.mark.slow
 def test_drjit_kernels_evaluate_the_same_formulas():
-    from scatterlab.bssrdf.dipoles import PARAMETERS
+    from scatterlab.bssrdf.models import PARAMETERS
     from scatterlab.render.sss.model import drjit_ops, drjit_parameters
     from scatterlab.render.backend import mitsuba
 

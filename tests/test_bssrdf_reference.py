@@ -7,7 +7,7 @@ from scatterlab import ScatterLabError
 from scatterlab.bssrdf import Medium
 from scatterlab.bssrdf.profiles import incident_direction
 from scatterlab.bssrdf.reference import simulate
-from scatterlab.bssrdf.dipoles import MODELS
+from scatterlab.bssrdf.models import ANALYTIC, MODELS
 
 pytestmark = pytest.mark.slow
 Z = np.array([0.0, 0.0, 1.0])
@@ -90,7 +90,8 @@ def test_photon_beam_diffusion_matches_multiple_scattering_at_normal_incidence()
     diffusive = slice(4, 16)  # 2–8 mfp
     assert np.all(error[diffusive] / mean[diffusive] < 0.03)
     deviation = {}
-    for name, model in MODELS.items():
+    for name in ANALYTIC:  # the diffusion models (the tabulated one, which has single scattering too, is better)
+        model = MODELS[name]
         ratio = result.model_exitance(model(m, np.zeros(3), Z, Z, xo, np.broadcast_to(Z, xo.shape))) / mean
         deviation[name] = float(np.sqrt(np.mean(np.log(ratio[diffusive]) ** 2)))
         if name == "pbd":

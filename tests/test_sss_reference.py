@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from scatterlab.bssrdf.dipoles import MODELS
+from scatterlab.bssrdf.models import MODELS
 from scatterlab.bssrdf.fresnel import fresnel_reflectance
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.materials.measured import material

@@ -92,7 +92,7 @@ def _choices(parser: argparse.ArgumentParser, path: tuple[str, ...], flag: str):
 
 def test_every_cli_choice_list_is_its_registry():
     from scatterlab.brdf.synthetic import PRESETS as BRDF_PRESETS
-    from scatterlab.bssrdf.dipoles import MODELS
+    from scatterlab.bssrdf.models import MODELS
     from scatterlab.cli import build_parser
     from scatterlab.distributed.executors import EXECUTORS
     from scatterlab.fit.synthesis import METHODS as FIT_METHODS

@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Sequence
 
-from scatterlab.bssrdf.dipoles import MODEL_LABELS
+from scatterlab.bssrdf.models import MODEL_LABELS
 from scatterlab.files import write_atomically
 from scatterlab.optics import SpectralOptics
 

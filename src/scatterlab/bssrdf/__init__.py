@@ -1,4 +1,4 @@
-"""BSSRDF models (standard, better, directional dipole, photon beam diffusion), Fresnel moments, a Monte Carlo reference.
+"""BSSRDF models (standard, better, directional dipole, photon beam diffusion, tabulated), Fresnel moments, a Monte Carlo reference.
 
 >>> import numpy as np
 >>> from scatterlab.bssrdf import Medium, directional_dipole
@@ -9,9 +9,7 @@ True
 """
 
 from scatterlab.bssrdf.dipoles import (
-    MODELS,
     better_dipole,
-    bssrdf,
     directional_dipole,
     photon_beam_diffusion,
     standard_dipole,
@@ -27,6 +25,8 @@ from scatterlab.bssrdf.fresnel import (
     fresnel_transmittance,
 )
 from scatterlab.bssrdf.medium import Medium
+from scatterlab.bssrdf.models import MODELS, bssrdf
+from scatterlab.bssrdf.tabulated import tabulated_bssrdf
 from scatterlab.bssrdf.reflectance import total_diffuse_reflectance
 
 __all__ = [
@@ -45,5 +45,6 @@ __all__ = [
     "fresnel_transmittance",
     "photon_beam_diffusion",
     "standard_dipole",
+    "tabulated_bssrdf",
     "total_diffuse_reflectance",
 ]

@@ -13,14 +13,13 @@ Each formula is written once against an array namespace (``ops``, see
 from __future__ import annotations
 
 from types import SimpleNamespace
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
-from scatterlab.bssrdf.fresnel import boundary_a, boundary_a_jensen, c_e, c_phi, fresnel_transmittance
+from scatterlab.bssrdf.fresnel import boundary_a, boundary_a_jensen, c_e, c_phi
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.bssrdf.ops import NUMPY
-from scatterlab.errors import ScatterLabError
 
 DE_FACTOR = 2.131  # extrapolation distance d_e = 2.131 D / √α′ (Frisvad et al. 2014, after Davison)
 
@@ -276,62 +275,3 @@ def _select_vector(ops, mask, a, b):
     if ops.name == "numpy":
         return np.where(np.asarray(mask)[..., None], a, b)
     return ops.select(mask, a, b)
-
-
-MODELS: dict[str, Callable] = {
-    "standard": standard_dipole,
-    "better": better_dipole,
-    "directional": directional_dipole,
-    "pbd": photon_beam_diffusion,
-}
-
-#: Each model's name in plots and tables.
-MODEL_LABELS: dict[str, str] = {
-    "standard": "standard dipole",
-    "better": "better dipole",
-    "directional": "directional dipole",
-    "pbd": "photon beam diffusion",
-}
-
-#: Each model's parameter preparation, to evaluate it in a kernel:
-#: ``model(m, xi, ni, wi, xo, no, ops=drjit_ops(), params=drjit_parameters(PARAMETERS[name](m)))``.
-PARAMETERS: dict[str, Callable] = {
-    "standard": standard_dipole_parameters,
-    "better": better_dipole_parameters,
-    "directional": directional_dipole_parameters,
-    "pbd": photon_beam_diffusion_parameters,
-}
-
-
-def bssrdf(model: str | Callable, m: Medium, xi, ni, wi, xo, no, wo) -> np.ndarray:
-    """Full BSSRDF S = F_t(η, ωₒ) S_d(xᵢ, ωᵢ; xₒ) F_t(η, ωᵢ) (numpy), in m⁻² sr⁻¹.
-
-    Parameters
-    ----------
-    model : str or callable
-        A model's name (:data:`~scatterlab.bssrdf.dipoles.MODELS`) or its function.
-    m : Medium
-        The medium.
-    xi, ni, wi : array_like
-        Point of incidence (m), its normal and the direction towards the light, (..., 3).
-    xo, no, wo : array_like
-        Point of emergence (m), its normal and the direction towards the viewer, (..., 3).
-
-    Returns
-    -------
-    ndarray
-        S in m⁻² sr⁻¹, (..., channels).
-
-    References
-    ----------
-    H. W. Jensen et al., SIGGRAPH 2001, Eq. 5 (the Fresnel transmission at both ends).
-    """
-    if isinstance(model, str):
-        if model not in MODELS:
-            raise ScatterLabError(f"unknown BSSRDF model {model!r}; choose one of {', '.join(MODELS)}")
-        model = MODELS[model]
-    s_d = model(m, xi, ni, wi, xo, no)
-    t_in = fresnel_transmittance(np.sum(np.asarray(wi) * np.asarray(ni), axis=-1), m.eta)
-    t_out = fresnel_transmittance(np.sum(np.asarray(wo) * np.asarray(no), axis=-1), m.eta)
-    factor = t_in * t_out
-    return s_d * (factor[..., None] if m.channels else factor)

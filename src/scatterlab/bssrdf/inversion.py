@@ -18,7 +18,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from scatterlab.bssrdf.dipoles import MODELS
+from scatterlab.bssrdf.models import ANALYTIC, check_model
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.bssrdf.reflectance import analytic_diffuse_reflectance, total_diffuse_reflectance
 from scatterlab.errors import ScatterLabError
@@ -41,8 +41,10 @@ def reflectance_of_albedo(model: str, alpha_prime: np.ndarray, eta: float) -> np
 @lru_cache(maxsize=32)
 def reflectance_table(model: str, eta: float) -> tuple[np.ndarray, np.ndarray]:
     """(α′ nodes, R_d at them), increasing; cached per model and index."""
-    if model not in MODELS:
-        raise ScatterLabError(f"unknown BSSRDF model {model!r}; choose one of {', '.join(MODELS)}")
+    if model not in ANALYTIC:
+        check_model(model)
+        raise ScatterLabError(f"an artist's albedo and mfp are inverted through a closed-form model's R_d "
+                              f"({', '.join(ANALYTIC)}); give the {model} model sigma_s, sigma_a and g")
     u = np.linspace(U_MIN, U_MAX, NODES)
     alpha = (1.0 - u**2)[::-1]
     rd = reflectance_of_albedo(model, alpha, eta)

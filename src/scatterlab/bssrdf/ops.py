@@ -20,9 +20,19 @@ def _np_dot(a, b):
     return np.sum(np.asarray(a) * np.asarray(b), axis=-1)
 
 
+def _np_stack_channels(values, channels):
+    return np.stack(values, axis=-1) if channels else values[0]
+
+
 NUMPY = SimpleNamespace(
     name="numpy",
     exp=np.exp,
+    log=np.log,
+    acos=np.arccos,
+    floor=np.floor,
+    minimum=np.minimum,
+    gather=lambda table, index: np.asarray(table)[np.asarray(index).astype(np.int64)],
+    stack_channels=_np_stack_channels,
     sqrt=lambda x: np.sqrt(np.maximum(x, 0.0)),
     select=np.where,
     maximum=np.maximum,

@@ -12,7 +12,7 @@ from typing import Sequence
 
 import numpy as np
 
-from scatterlab.bssrdf.dipoles import MODELS
+from scatterlab.bssrdf.models import MODELS, model_parameters
 from scatterlab.bssrdf.fresnel import c_phi
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.bssrdf.reference import ReferenceResult, simulate
@@ -41,8 +41,34 @@ def model_profiles(medium: Medium, models: Sequence[str], incidence_deg: float, 
     xo = np.stack([x_m, np.zeros_like(x_m), np.zeros_like(x_m)], axis=1)
     wi = incident_direction(incidence_deg)
     factor = 4.0 * np.pi * c_phi(1.0 / medium.eta)
-    return {name: PlaneProfile(x_m, factor * MODELS[name](medium, np.zeros(3), n, wi, xo, np.broadcast_to(n, xo.shape)))
-            for name in models}
+    out = {}
+    for name in models:
+        params = model_parameters(name, medium, incidence_deg)
+        s_d = MODELS[name](medium, np.zeros(3), n, wi, xo, np.broadcast_to(n, xo.shape), params=params)
+        out[name] = PlaneProfile(x_m, factor * s_d)
+    return out
+
+
+def annulus_profiles(medium: Medium, models: Sequence[str], incidence_deg: float, edges_m: np.ndarray,
+                     *, points: int = 64) -> dict[str, np.ndarray]:
+    """Each model's exitance averaged over the annuli ``edges_m`` around xᵢ (what the reference's
+    azimuth-averaged bins measure): a midpoint rule in r² and 32 azimuths per annulus."""
+    n = np.array([0.0, 0.0, 1.0])
+    wi = incident_direction(incidence_deg)
+    u = (np.arange(points) + 0.5) / points
+    phi = (np.arange(32) + 0.5) * (2 * np.pi / 32)
+    factor = 4.0 * np.pi * c_phi(1.0 / medium.eta)
+    out = {}
+    for name in models:
+        params = model_parameters(name, medium, incidence_deg)
+        means = []
+        for lo, hi in zip(edges_m[:-1], edges_m[1:]):
+            r, p = np.meshgrid(np.sqrt(lo * lo + u * (hi * hi - lo * lo)), phi)
+            xo = np.stack([(r * np.cos(p)).ravel(), (r * np.sin(p)).ravel(), np.zeros(r.size)], axis=1)
+            means.append(float(np.mean(MODELS[name](medium, np.zeros(3), n, wi, xo, np.broadcast_to(n, xo.shape),
+                                                    params=params))))
+        out[name] = factor * np.array(means)
+    return out
 
 
 def reference_profile(result: ReferenceResult, kind: str = "total") -> PlaneProfile:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import integrate
 
-from scatterlab.bssrdf.dipoles import MODELS, better_dipole_parameters, standard_dipole_parameters
+from scatterlab.bssrdf.dipoles import better_dipole_parameters, standard_dipole_parameters
+from scatterlab.bssrdf.models import MODELS, model_parameters
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
 
@@ -44,7 +45,7 @@ def total_diffuse_reflectance(model: str, m: Medium, *, incidence_deg: float = 0
     Parameters
     ----------
     model : str
-        A model's name (:data:`~scatterlab.bssrdf.dipoles.MODELS`).
+        A model's name (:data:`~scatterlab.bssrdf.models.MODELS`).
     m : Medium
         The medium.
     incidence_deg : float
@@ -66,12 +67,13 @@ def total_diffuse_reflectance(model: str, m: Medium, *, incidence_deg: float = 0
     out = []
     for medium in channels:
         scale = 1.0 / float(medium.reduced_sigma_t)
+        params = model_parameters(model, medium, incidence_deg)
 
         def ring(u: float) -> float:
             r = scale * u / (1.0 - u)  # map [0, 1) to [0, ∞)
             phi = np.linspace(0.0, 2 * np.pi, 129)[:-1]
             xo = np.stack([r * np.cos(phi), r * np.sin(phi), np.zeros_like(phi)], axis=1)
-            s = MODELS[model](medium, np.zeros(3), n, wi, xo, np.broadcast_to(n, xo.shape))
+            s = MODELS[model](medium, np.zeros(3), n, wi, xo, np.broadcast_to(n, xo.shape), params=params)
             return float(np.mean(s)) * 2 * np.pi * r * scale / (1.0 - u) ** 2
 
         value, _ = integrate.quad(ring, 0.0, 1.0, limit=400, epsrel=1e-7, points=[1e-6, 1e-4, 1e-2])
@@ -89,6 +91,7 @@ def _normal_incidence_reflectance(model: str, m: Medium) -> np.ndarray:
     for medium in ([m.channel(c) for c in range(m.channels)] if m.channels else [m]):
         r = u / float(medium.reduced_sigma_t)
         xo = np.stack([r, np.zeros_like(r), np.zeros_like(r)], axis=1)
-        s_d = MODELS[model](medium, np.zeros(3), n, n, xo, np.broadcast_to(n, xo.shape))
+        s_d = MODELS[model](medium, np.zeros(3), n, n, xo, np.broadcast_to(n, xo.shape),
+                            params=model_parameters(model, medium, 0.0))
         out.append(2.0 * np.pi**2 * np.trapezoid(s_d * r**2, np.log(u)))
     return np.array(out) if m.channels else out[0]

@@ -1,10 +1,12 @@
-"""``scatterlab materials list`` and ``scatterlab bssrdf profile``."""
+"""``scatterlab materials list``, ``scatterlab bssrdf profile`` and ``scatterlab bssrdf tabulate``."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+
+import numpy as np
 
 from scatterlab.cli._arguments import integer, number
 
@@ -36,6 +38,33 @@ def register(groups: argparse._SubParsersAction) -> None:
     profile.add_argument("--overwrite", action="store_true", help="allow --out to replace a file")
     profile.add_argument("--json", action="store_true", help="print JSON on stdout")
     profile.set_defaults(run=run_profile)
+    tabulate = commands.add_parser(
+        "tabulate", help="build the tabulated BSSRDF's table nodes for a medium (cached per user)",
+        description="Walk the photons of every table node the tabulated model needs for a material (or an albedo, "
+                    "g and eta), with progress; nodes are cached in $XDG_CACHE_HOME/scatterlab/bssrdf-tables "
+                    "and, with --out, also written as one shareable .npz. Ctrl-C stops cleanly: finished nodes stay "
+                    "cached, --out is not written.")
+    source = tabulate.add_mutually_exclusive_group(required=True)
+    source.add_argument("--material", help="a name from 'scatterlab materials list' (every channel)")
+    source.add_argument("--albedo", type=albedo_list, metavar="A[,A,A]",
+                        help="single-scattering albedo(s) σs/σt in [0, 1), one per channel")
+    tabulate.add_argument("--g", type=number(0, 0.95), default=0.0, help="asymmetry with --albedo (default 0)")
+    tabulate.add_argument("--eta", type=number(1, 2), default=1.3, help="relative index with --albedo (default 1.3)")
+    tabulate.add_argument("--incidence", type=number(0, 89), metavar="DEG",
+                          help="only the nodes around this incidence (default: every incidence, as renders need)")
+    tabulate.add_argument("--walks", type=integer(100, 10**8), help="photons per node (default 40000)")
+    tabulate.add_argument("--out", metavar="FILE.npz", help="also write the nodes as one table file")
+    tabulate.add_argument("--overwrite", action="store_true", help="allow --out to replace a file")
+    tabulate.set_defaults(run=run_tabulate)
+
+
+def albedo_list(text: str) -> list[float]:
+    """An argparse type: one to three comma-separated albedos in [0, 1)."""
+    parse = number(0.0, 1.0)
+    values = [parse(v) for v in text.split(",")]
+    if not 1 <= len(values) <= 3 or any(v >= 1.0 for v in values):
+        raise argparse.ArgumentTypeError(f"need one to three albedos in [0, 1), got {text!r}")
+    return values
 
 
 def run_list(args: argparse.Namespace) -> int:
@@ -55,7 +84,7 @@ def run_list(args: argparse.Namespace) -> int:
 
 
 def run_profile(args: argparse.Namespace) -> int:
-    from scatterlab.bssrdf.profiles import profiles, reference_profile
+    from scatterlab.bssrdf.profiles import annulus_profiles, profiles, reference_profile
     from scatterlab.files import check_writable
     from scatterlab.materials.measured import material
 
@@ -82,6 +111,11 @@ def run_profile(args: argparse.Namespace) -> int:
         if reference is not None:
             doc["reference"] = {"x_m": reference.x_m.tolist(), "exitance": reference.exitance.tolist(),
                                 "error": reference.error.tolist(), "walks": result.walks, "seconds": result.seconds}
+            mean, error = result.exitance("total", azimuth_average=True)
+            annuli = annulus_profiles(medium, names, args.incidence, result.radius_edges_m)
+            doc["annuli"] = {"edges_m": result.radius_edges_m.tolist(), "models": {k: v.tolist() for k, v in annuli.items()},
+                             "reference": mean.tolist(), "reference_error": error.tolist(),
+                             "mean_free_path_m": 1.0 / float(medium.reduced_sigma_t)}
         json.dump(doc, sys.stdout)
         sys.stdout.write("\n")
     elif not args.out:
@@ -93,4 +127,44 @@ def run_profile(args: argparse.Namespace) -> int:
         total, error = result.diffuse_reflectance("total")
         print(f"reference: {result.walks} walks in {result.seconds:.1f} s; diffuse reflectance within "
               f"the binned disc {total:.4f} ± {error:.4f}", file=sys.stderr)
+    return 0
+
+
+def run_tabulate(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from scatterlab.bssrdf import tables
+    from scatterlab.bssrdf.medium import Medium
+    from scatterlab.bssrdf.tabulated import needed_nodes
+    from scatterlab.files import check_writable
+    from scatterlab.materials.measured import material
+
+    if args.material:
+        medium = material(args.material).medium()
+    else:
+        albedo = np.array(args.albedo)
+        medium = Medium(albedo, 1.0 - albedo, np.full(len(albedo), args.g), args.eta) if len(albedo) > 1 \
+            else Medium(albedo[0], 1.0 - albedo[0], args.g, args.eta)
+    if args.out:
+        check_writable(args.out, overwrite=args.overwrite)
+    settings = replace(tables.SETTINGS, walks=args.walks or tables.SETTINGS.walks)
+    table = tables.Table(settings)
+    keys = needed_nodes(medium, args.incidence)
+    folder = settings.folder or tables.cache_folder()
+    print(f"{len(keys)} table nodes, {settings.walks} walks each, cached in {folder}", file=sys.stderr)
+    nodes = []
+    try:
+        for i, key in enumerate(keys):
+            cached = table.path(key).exists()
+            print(f"[{i + 1}/{len(keys)}]" + (" cached" if cached else ""), file=sys.stderr, end="\n" if cached else "",
+                  flush=True)
+            nodes.append(table.node(key))
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: {len(nodes)} of {len(keys)} nodes are cached; --out was not written", file=sys.stderr)
+        return 130
+    seconds = sum(n.provenance["seconds"] for n in nodes)
+    print(f"{len(nodes)} nodes ready ({seconds:.1f} s of walks in all)", file=sys.stderr)
+    if args.out:
+        path = tables.write_table(args.out, nodes, overwrite=args.overwrite)
+        print(f"table written to {path} ({path.stat().st_size / 1e6:.2f} MB)", file=sys.stderr)
     return 0

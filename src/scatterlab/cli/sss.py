@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from scatterlab.bssrdf.dipoles import MODELS
+from scatterlab.bssrdf.models import MODELS
 from scatterlab.cli._arguments import integer, number, positive_int
 from scatterlab.files import output_folder
 from scatterlab.render.backend import VARIANTS

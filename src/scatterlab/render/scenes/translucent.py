@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from scatterlab._validate import check_fields
-from scatterlab.bssrdf.dipoles import MODELS
+from scatterlab.bssrdf.models import MODELS
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
 from scatterlab.geometry import TriangleMesh

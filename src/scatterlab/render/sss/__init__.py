@@ -16,7 +16,7 @@ The submodules import Mitsuba at import time: import them after the variant is c
 """
 from __future__ import annotations
 
-from scatterlab.bssrdf.dipoles import MODELS
+from scatterlab.bssrdf.models import MODELS
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
 

@@ -14,7 +14,7 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
-from scatterlab.bssrdf.dipoles import MODELS
+from scatterlab.bssrdf.models import MODELS
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.sss.coefficients import MediumField, Value
 
@@ -51,7 +51,7 @@ class BSSRDFMaterial(mi.BSDF):
        - Relative index of refraction (default 1.3)
      * - model
        - |string|
-       - ``directional`` (default), ``better``, ``standard`` or ``pbd`` (:data:`scatterlab.bssrdf.dipoles.MODELS`)
+       - ``directional`` (default), ``better``, ``standard``, ``pbd`` or ``tabulated`` (:data:`scatterlab.bssrdf.models.MODELS`)
 
     Each "texture" is a float, an ``rgb``, a ``spectrum`` or any Mitsuba texture (``bitmap``…);
     the exit point's texel drives the profile. In spectral variants every value is evaluated at

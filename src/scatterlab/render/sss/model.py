@@ -13,8 +13,9 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from scatterlab.bssrdf.dipoles import MODELS, PARAMETERS
+from scatterlab.bssrdf.models import MODELS, PARAMETERS
 from scatterlab.bssrdf.medium import Medium
+from scatterlab.errors import ScatterLabError
 
 
 def drjit_ops() -> SimpleNamespace:
@@ -22,6 +23,12 @@ def drjit_ops() -> SimpleNamespace:
     return SimpleNamespace(
         name="drjit",
         exp=dr.exp,
+        log=dr.log,
+        acos=dr.acos,
+        floor=dr.floor,
+        minimum=dr.minimum,
+        gather=lambda table, index: dr.gather(mi.Float, table, mi.UInt32(index)),
+        stack_channels=lambda values, channels: mi.Color3f(*values) if len(values) == 3 else values[0],
         sqrt=lambda x: dr.sqrt(dr.maximum(x, 0.0)),
         select=dr.select,
         maximum=dr.maximum,
@@ -35,7 +42,11 @@ def drjit_ops() -> SimpleNamespace:
 def drjit_parameters(params: SimpleNamespace) -> SimpleNamespace:
     """Model parameters (from ``*_parameters(medium)``) as Dr.Jit values: RGB arrays → ``mi.Color3f``."""
 
+    tables = getattr(params, "kernel_tables", ())  # arrays a kernel gathers from
+
     def convert(value):
+        if any(value is getattr(params, name) for name in tables):
+            return mi.Float(np.asarray(value, dtype=np.float32))
         if isinstance(value, np.ndarray) and value.shape == (3,):
             return mi.Color3f(*(float(v) for v in value))
         if isinstance(value, np.ndarray) and value.ndim == 0:
@@ -68,6 +79,9 @@ class ModelEvaluator:
         """The profile for exit points ``si``: their medium (texel, wavelengths) with the model's parameters."""
         if self.constant is not None:
             return self.constant
+        if self._name == "tabulated":
+            raise ScatterLabError("the tabulated BSSRDF needs constant RGB coefficients for now (an RGB variant, "
+                                  "no textures); a spectral or textured medium: use an analytic model")
         lanes = self.field.at(si, active)
         return Profile(self._model, lanes, PARAMETERS[self._name](lanes), lanes.reduced_albedo > 0, self._ops)
 
