@@ -2,7 +2,8 @@
 
 Part 1: for three albedos, the walk with and without the connection estimator at equal walks: the variance
 of the ρ per 0.5-mfp annulus (median ratio) and the time, so the efficiency gain = variance ratio / time ratio.
-Part 2: the tabulated model (tables of ``--walks`` photons per node, built into ``--cache``) against an
+Part 3 (``interpolation``): media between the nodes in g, η and θᵢ (and α′) against a walk at the exact
+medium, per annulus. Part 2: the tabulated model (tables of ``--walks`` photons per node, built into ``--cache``) against an
 independent walk (``bssrdf.reference.simulate``, 400 000 walks) per annulus 0.5–8 transport mean free paths at
 normal incidence, green channel of marble, skin1 and potato, next to the analytic models; node build times
 and file sizes.
@@ -68,11 +69,36 @@ def accuracy(emit, walks: int, cache: Path) -> None:
               "ratio": {k: (v / mean).round(4).tolist() for k, v in models.items()}})
 
 
+#: Media between the table's nodes: (reduced albedo, g, η, incidence in degrees), σt′ = 1000 m⁻¹.
+OFF_NODE = ((0.9, 0.45, 1.3, 0.0), (0.95, 0.0, 1.45, 0.0), (0.97, 0.7, 1.33, 0.0), (0.9, 0.0, 1.3, 31.25))
+
+
+def interpolation(emit, walks: int, cache: Path) -> None:
+    """The model between nodes (in g, η, θᵢ; α′ too) against a walk at the exact medium, per annulus."""
+    from scatterlab.bssrdf import Medium
+
+    tables.SETTINGS.walks, tables.SETTINGS.folder = walks, cache
+    reset_table()
+    for alpha_p, g, eta, incidence in OFF_NODE:
+        albedo = alpha_p / (1 - g + g * alpha_p)
+        sigma_t = 1000.0 / (1 - g * albedo)
+        m = Medium(albedo * sigma_t, (1 - albedo) * sigma_t, g, eta)
+        edges = np.arange(0.5, 8.01, 0.5) * 1e-3
+        ref = simulate(m, incidence_deg=incidence, walks=400_000, radius_edges_m=np.concatenate([[0.0], edges]),
+                       batches=16, seed=78)
+        mean, error = (v[1:] for v in ref.exitance("total", azimuth_average=True))
+        model = annulus_profiles(m, ("tabulated",), incidence, edges)["tabulated"]
+        emit({"part": "interpolation", "alpha_prime": alpha_p, "g": g, "eta": eta, "incidence_deg": incidence,
+              "walks_per_node": walks, "max_deviation": float(np.abs(model / mean - 1).max()),
+              "rms_deviation": float(np.sqrt(np.mean((model / mean - 1) ** 2))),
+              "reference_max_rel_error": float((error / mean).max()), "ratio": (model / mean).round(4).tolist()})
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--walks", type=int, default=200_000, help="photons per table node")
     parser.add_argument("--cache", type=Path, default=tables.cache_folder(), help="table node folder")
-    parser.add_argument("--part", choices=("all", "estimators", "accuracy"), default="all")
+    parser.add_argument("--part", choices=("all", "estimators", "accuracy", "interpolation"), default="all")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
 
@@ -87,6 +113,8 @@ def main() -> None:
         estimators(emit)
     if args.part in ("all", "accuracy"):
         accuracy(emit, args.walks, args.cache)
+    if args.part in ("all", "interpolation"):
+        interpolation(emit, args.walks, args.cache)
 
 
 if __name__ == "__main__":

@@ -26,23 +26,27 @@ from dataclasses import replace
 
 import numpy as np
 
+from scatterlab.bssrdf.models import MODEL_LABELS, MODELS as MODEL_REGISTRY
 from scatterlab.render.backend import choose_variant
 from scatterlab.render.progressive import ProgressiveRenderer
 from scatterlab.render.scenes.specs import OrbitLightSpec
 from scatterlab.render.scenes.translucent import load_scene, preset
 
 ESTIMATORS = ("probe", "camera", "thesis")
-MODELS = ("standard", "better", "directional", "pbd")
+MODELS = tuple(MODEL_REGISTRY)
 #: (label, scene preset, changes): a 0.5 m slab (semi-infinite: where the diffusion models were
-#: derived), the thesis tech report's white-grapefruit bunny lit from the side at two sizes and
-#: from the front, and other materials lit from the side.
+#: derived) of white grapefruit juice and of skin1 (low albedo), the thesis tech report's white-grapefruit
+#: bunny lit from the side at two sizes and from the front, a potato torus at two sizes (at 1 cm its tube is
+#: a thin feature), and other materials lit from the side.
 SIDE = {"light": OrbitLightSpec(elevation_deg=20.0, azimuth_deg=100.0)}
 MODEL_CASES = (
     ("slab", "slab", {"light": OrbitLightSpec(elevation_deg=60.0)}),
+    ("slab, skin1", "slab", {"light": OrbitLightSpec(elevation_deg=60.0), "material": "skin1"}),
     ("bunny side", "bunny", SIDE),
     ("bunny 2 cm", "bunny", {**SIDE, "size_m": 0.02}),
     ("bunny front", "bunny", {"light": OrbitLightSpec(elevation_deg=30.0, azimuth_deg=30.0)}),
     ("torus", "torus", SIDE),
+    ("torus 1 cm", "torus", {**SIDE, "size_m": 0.01}),  # the thin feature: its tube is ≈ 2 mean free paths
     ("ketchup", "ketchup", SIDE),
     ("skin", "skin", SIDE),
     ("marble 1 cm", "marble", {**SIDE, "size_m": 0.01}),
@@ -102,12 +106,19 @@ def models(args, cases=None) -> tuple[list[dict], dict]:
         noise = float(np.sqrt(np.mean((np.clip(first[mask], 0, 1) - np.clip(second[mask], 0, 1)) ** 2) / 4))
         record = {"part": "models", "scene": label, "material": description.material, "size_m": description.size_m,
                   "volume_spp": spp, "volume_seconds": time.perf_counter() - tick, "truth_noise": noise}
+        level = float(np.mean(np.clip(truth[mask], 0, 1)))
         for model in MODELS:
+            if model == "tabulated":  # its table nodes are walked (and cached) once, outside the budget
+                load_scene(replace(description, model=model), width=8, height=8)
             one, two, model_spp = _halves(replace(description, model=model), args, args.model_seconds,
                                           estimator="probe", area_lights=True)
             images[model] = (one + two) / 2
-            record[model] = _display_rmse(images[model], truth, mask)
+            record[model] = rmse = _display_rmse(images[model], truth, mask)
             record[f"{model}_spp"] = model_spp
+            record[f"{model}_samples_per_s"] = model_spp * args.width * args.height / args.model_seconds
+            # the model's own error: the truth's noise taken out in quadrature, relative to the object's level
+            record[f"{model}_relative"] = max(rmse**2 - noise**2, 0.0) ** 0.5 / level
+            record[f"{model}_mean_ratio"] = float(np.mean(np.clip(images[model][mask], 0, 1))) / level
         records.append(record)
     return records, images
 
@@ -124,15 +135,14 @@ def save_figure(images: dict, path: str) -> None:
     axes[1, 0].text(0.5, 0.5, "RMSE over the object,\nimages clipped to [0, 1]", ha="center", va="center", fontsize=8)
     for column, name in enumerate(("volume", *MODELS)):
         axes[0, column].imshow(to_srgb8(images[name]))
-        axes[0, column].set_title("volume (truth)" if name == "volume" else f"{name} dipole" if name != "pbd"
-                                  else "photon beam diffusion", fontsize=8)
+        axes[0, column].set_title("volume (truth)" if name == "volume" else MODEL_LABELS[name], fontsize=8)
         if name != "volume":
             error = np.abs(np.clip(images[name], 0, 1) - truth).mean(axis=-1)
             axes[1, column].imshow(error, cmap="magma", vmin=0, vmax=0.3)
             axes[1, column].set_title(f"|error|, RMSE {_display_rmse(images[name], truth, mask):.3f}", fontsize=8)
     for axis in axes.ravel():
         axis.set_axis_off()
-    figure.suptitle("white-grapefruit bunny, 5 cm, side light: diffusion models against volume rendering", fontsize=9)
+    figure.suptitle("white-grapefruit bunny, 5 cm, side light: BSSRDF models against volume rendering", fontsize=9)
     save(figure, path, overwrite=True)
 
 
@@ -168,7 +178,7 @@ def _report(records: list[dict], variant: str, args) -> None:
             print(f"  {r['scene']:7s} {r['estimator']:7s} {r['seconds']:5.0f} s  {r['spp']:6d} spp  "
                   f"RMSE {r['rmse']:.4f}  {r['samples_per_s'] / 1e6:.2f} M samples/s", file=sys.stderr)
         elif r["part"] == "models":
-            errors = "  ".join(f"{m} {r[m]:.4f}" for m in MODELS)
+            errors = "  ".join(f"{m} {r[m]:.4f} ({r[f'{m}_relative']:.1%}, ×{r[f'{m}_mean_ratio']:.2f})" for m in MODELS)
             print(f"  {r['scene']:11s} {r['material']:24s} {r['size_m']:.2f} m  {errors}  "
                   f"(truth noise {r['truth_noise']:.4f}, {r['volume_spp']} spp)", file=sys.stderr)
     if args.json:

@@ -24,14 +24,19 @@ TABLE_WALKS = 8000
 
 @pytest.fixture(autouse=True, scope="session")
 def _bssrdf_tables(tmp_path_factory):
-    """The tabulated BSSRDF's nodes in a session folder (never the user's cache), built with few walks."""
+    """The tabulated BSSRDF's nodes in a session folder (never the user's cache), built with few walks, here
+    and in every process a test starts (the environment variables)."""
     from scatterlab.bssrdf import tables, tabulated
 
+    folder = tmp_path_factory.getbasetemp().parent / "bssrdf-tables"  # shared by the xdist workers
     saved = (tables.SETTINGS.walks, tables.SETTINGS.folder, tables.SETTINGS.progress)
-    tables.SETTINGS.walks, tables.SETTINGS.folder = TABLE_WALKS, tmp_path_factory.mktemp("bssrdf-tables")
-    tables.SETTINGS.progress = False
+    patch = pytest.MonkeyPatch()
+    patch.setenv("SCATTERLAB_BSSRDF_TABLES", str(folder))
+    patch.setenv("SCATTERLAB_BSSRDF_TABLE_WALKS", str(TABLE_WALKS))
+    tables.SETTINGS.walks, tables.SETTINGS.folder, tables.SETTINGS.progress = TABLE_WALKS, folder, False
     tabulated.reset_table()
     yield
+    patch.undo()
     tables.SETTINGS.walks, tables.SETTINGS.folder, tables.SETTINGS.progress = saved
     tabulated.reset_table()
 

@@ -65,7 +65,8 @@ def furnace(mi) -> dict:
 
 def grey_scenes(mi, grey_merl_file: str) -> dict:
     """Grey materials lit by grey light, whose spectral and RGB renders must agree: a ``bssrdf`` sphere and a
-    ``merl`` sphere under ``sss_reference``, and a scattering cube behind glass under ``volpath_mnee``."""
+    ``merl`` sphere under ``sss_reference``, a scattering cube behind glass under ``volpath_mnee``, and a
+    ``bssrdf`` sphere with the tabulated model."""
     T = mi.ScalarTransform4f
     sensor = lambda width, height, origin, target: {  # noqa: E731
         "type": "perspective", "fov": 35, "to_world": T().look_at(origin=origin, target=target, up=[0, 0, 1]),
@@ -96,8 +97,20 @@ def grey_scenes(mi, grey_merl_file: str) -> dict:
                   "emitter": {"type": "area", "radiance": {"type": "rgb", "value": 6.0}}},
     })
     (block,) = _boxes(24, 32, (6, 18, 8, 24))
+    # the tabulated model: per channel in RGB, per wavelength (its field path) in spectral
+    tabulated = mi.load_dict({
+        "type": "scene", "integrator": {"type": "sss_reference", "max_depth": 8},
+        "sensor": sensor(48, 24, [0, -0.5, 0.06], [0, 0, 0.02]),
+        "translucent": {"type": "sphere", "center": [-0.05, 0, 0.03], "radius": 0.03,
+                        "bsdf": {"type": "bssrdf", "sigma_s": 300.0, "sigma_a": 30.0, "g": 0.0, "eta": 1.3,
+                                 "model": "tabulated"}},
+        "floor": {"type": "rectangle", "to_world": T().scale(0.5), "bsdf": {"type": "diffuse"}},
+        "sky": {"type": "constant", "radiance": {"type": "rgb", "value": 0.5}},
+        "sun": {"type": "point", "position": [0.1, -0.2, 0.3], "intensity": {"type": "rgb", "value": 0.05}},
+    })
     return {"spheres": _passes(mi, spheres, [left, right], spp=8, seed=0),
-            "cube": _passes(mi, cube, [block], spp=8, seed=0)}
+            "cube": _passes(mi, cube, [block], spp=8, seed=0),
+            "tabulated": _passes(mi, tabulated, [left], spp=8, seed=0)}
 
 
 def juice_glass(mi) -> dict:

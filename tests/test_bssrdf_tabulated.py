@@ -290,3 +290,40 @@ def test_cli_tabulate_and_profile(cli, tmp_path):
     annuli = doc["annuli"]
     assert set(annuli["models"]) == {"tabulated", "directional"} and len(annuli["reference"]) == 16
     assert len(doc["models"]["tabulated"]) == len(doc["x_m"])
+
+
+def test_the_field_path_reads_the_same_table_as_the_channel_path():
+    """Textured and spectral media interpolate in t and g per lane; on constant channels that is the channel
+    path's interpolation, done later."""
+    from scatterlab.bssrdf.tabulated import tabulated_lane_parameters
+
+    m = Medium(np.array([900.0, 800.0, 700.0]), np.array([60.0, 150.0, 300.0]), np.array([0.0, 0.1, 0.2]), 1.3)
+    x = np.array([[1e-3, 0, 0], [-2e-3, 1e-3, 0], [0, 4e-3, 0]])
+    wi = np.array([-np.sin(0.7), 0, np.cos(0.7)])
+    channels = MODELS["tabulated"](m, np.zeros(3), Z, wi, x, np.broadcast_to(Z, x.shape))
+    lanes = MODELS["tabulated"](m, np.zeros(3), Z, wi, x, np.broadcast_to(Z, x.shape),
+                                params=tabulated_lane_parameters(m))
+    assert np.allclose(lanes, channels, rtol=1e-9)
+
+
+@pytest.mark.parametrize("incidence", [30.0, 45.0, 70.0])
+def test_tabulated_agrees_with_the_reference_at_oblique_incidence(incidence):
+    """skin1 green, per (radius, azimuth) cell of the reference (`bssrdf profile --reference`'s walk) from 0.5
+    to 6 mfp: within the noise of both (z < 4) plus the 3 % interpolation allowance; the light goes forward."""
+    from scatterlab.bssrdf.profiles import cell_profiles
+    from scatterlab.bssrdf.tabulated import table
+    from scatterlab.materials.measured import material
+
+    m = material("skin1").medium().channel(1)
+    mfp = 1 / float(m.reduced_sigma_t)
+    edges = np.array([0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0]) * mfp  # from 0.5 mfp: no 1/r peak in a cell
+    ref = simulate(m, incidence_deg=incidence, walks=64_000, radius_edges_m=np.concatenate([[0.0], edges]),
+                   azimuth_bins=4, batches=16, seed=int(incidence))
+    mean, error = (v[1:] for v in ref.exitance("total"))
+    model = cell_profiles(m, ["tabulated"], incidence, edges, 4)["tabulated"]
+    nodes = [table().node(k) for k in needed_nodes(m, incidence)]
+    table_noise = max(float(np.median(n.error.sum(axis=2) / np.maximum(n.total.sum(axis=2), 1e-30))) for n in nodes)
+    ratio = model / mean
+    allowed = 4 * np.hypot(error / mean, table_noise) + 0.03
+    assert np.all(np.abs(ratio - 1) < allowed), (np.round(ratio, 3), np.round(allowed, 3))
+    assert model[2, 0] > model[2, 2]  # 2–3 mfp: forward (φ = 0) brighter than backward (φ = π)

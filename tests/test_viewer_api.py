@@ -171,6 +171,7 @@ async def test_hostile_requests_are_refused(aiohttp_client):
 
 
 async def test_translucent_mode_picks_materials_moves_the_light_and_keeps_maps_on_orbit(aiohttp_client):
+    from scatterlab.bssrdf.models import MODELS
     from scatterlab.render.scenes.translucent import preset
     from scatterlab.viewer.translucent import TranslucentViewState
 
@@ -199,8 +200,15 @@ async def test_translucent_mode_picks_materials_moves_the_light_and_keeps_maps_o
         while (data := json.loads((await ws.receive()).data)).get("type") != "error":
             pass
     assert "material must be one of" in data["message"]
+    # the model picker offers every registered model; a new model rebuilds the maps
+    assert info["choices"]["model"] == list(MODELS) and "tabulated" in info["choices"]["model"]
+    await ws.send_str(json.dumps({"type": "state", "changes": {"model": "better"}}))
+    async with asyncio.timeout(WAIT_S):
+        while (frame := (await _frames(ws, 1))[0])["version"] != 3:
+            pass
+    assert frame["kept"] == "none"
     saved = await (await client.get("/api/save/scene.json")).json()
-    assert saved["material"] == "ketchup" and saved["camera"]["azimuth_deg"] == 40.0
+    assert saved["material"] == "ketchup" and saved["camera"]["azimuth_deg"] == 40.0 and saved["model"] == "better"
     await ws.close()
 
 

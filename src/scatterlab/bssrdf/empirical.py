@@ -170,7 +170,7 @@ def walk(
     w12 = np.array([sin_t, 0.0, -np.sqrt(1.0 - sin_t * sin_t)])  # light from −x travels towards +x
 
     per_batch, start = walks // batches, time.perf_counter()
-    tallies = np.zeros((2, batches * bins.cells))  # single, multiple; every batch in one pass
+    tallies = _Tallies(2 * batches * bins.cells)  # single, multiple; every batch in one pass
     escaped = np.zeros(batches)
     events = 0
     # all batches walk together (one Python loop for every photon); each photon carries its batch
@@ -196,7 +196,7 @@ def walk(
         if not connections and leave.any():
             x, y = pos[leave, 0], pos[leave, 1]
             flat, inside = bins.index(np.hypot(x, y), x, y, dirs[leave, 2])
-            _add(tallies, bins, batch[leave], flat, inside, weight[leave], order[leave] == 1)
+            tallies.add(bins, batch[leave], flat, inside, weight[leave], order[leave] == 1)
         dirs[reflect, 2] *= -1.0
         keep = ~leave
         scatter = keep & ~hits
@@ -214,15 +214,38 @@ def walk(
         pos, dirs, weight, order, batch = pos[keep], dirs[keep], weight[keep], order[keep], batch[keep]
     shape = (batches, bins.n_r, azimuth_bins, cos_bins)
     norm = 1.0 / per_batch
+    tallies = tallies.total().reshape(2, -1)
     return WalkResult((tallies[0] * norm).reshape(shape), (tallies[1] * norm).reshape(shape), escaped * norm,
                       edges, azimuth_bins, cos_bins, per_batch * batches, events, time.perf_counter() - start)
 
 
-def _add(tallies, bins, batch, flat, inside, value, first) -> None:
-    """Deposit ``value`` into the single- or multiple-scattering tally of each photon's batch."""
-    cell = batch * bins.cells + flat
-    for row, mask in ((0, inside & first), (1, inside & ~first)):
-        tallies[row] += np.bincount(cell[mask], weights=value[mask], minlength=tallies.shape[1])
+class _Tallies:
+    """Deposits kept as (cell, value) lists and binned in chunks: one bincount per many events instead of a
+    full-size one per deposit (most events late in a walk are a few photons' among thousands of cells)."""
+
+    CHUNK = 1 << 20
+
+    def __init__(self, size: int) -> None:
+        self.sums, self.cells, self.values, self.pending = np.zeros(size), [], [], 0
+
+    def add(self, bins, batch, flat, inside, value, first) -> None:
+        """Deposit ``value`` into the single- or multiple-scattering tally of each photon's batch."""
+        cell = (~first).astype(np.int64) * (len(self.sums) // 2) + batch * bins.cells + flat
+        self.cells.append(cell[inside])
+        self.values.append(value[inside])
+        self.pending += int(inside.sum())
+        if self.pending > self.CHUNK:
+            self._flush()
+
+    def _flush(self) -> None:
+        if self.cells:
+            self.sums += np.bincount(np.concatenate(self.cells), weights=np.concatenate(self.values),
+                                     minlength=len(self.sums))
+        self.cells, self.values, self.pending = [], [], 0
+
+    def total(self) -> np.ndarray:
+        self._flush()
+        return self.sums
 
 
 def _connect(tallies, bins, rng, batch, pos, dirs, weight, first, g, eta) -> None:
@@ -243,4 +266,4 @@ def _connect(tallies, bins, rng, batch, pos, dirs, weight, first, g, eta) -> Non
         transmit = 1.0 - fresnel_reflectance(cos_inside, 1.0 / eta)
         value = np.where(up, weight * phase * np.exp(-d) * transmit / (phase + cos_inside / np.pi), 0.0)
         flat, inside = bins.index(np.hypot(x, y), x, y, cos_inside)
-        _add(tallies, bins, batch, flat, inside & up, value, first)
+        tallies.add(bins, batch, flat, inside & up, value, first)

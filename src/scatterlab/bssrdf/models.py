@@ -24,7 +24,7 @@ from scatterlab.bssrdf.dipoles import (
 )
 from scatterlab.bssrdf.fresnel import fresnel_transmittance
 from scatterlab.bssrdf.medium import Medium
-from scatterlab.bssrdf.tabulated import tabulated_bssrdf, tabulated_parameters
+from scatterlab.bssrdf.tabulated import tabulated_bssrdf, tabulated_lane_parameters, tabulated_parameters
 from scatterlab.errors import ScatterLabError
 
 MODELS: dict[str, Callable] = {
@@ -51,6 +51,12 @@ PARAMETERS: dict[str, Callable] = {
     "directional": directional_dipole_parameters,
     "pbd": photon_beam_diffusion_parameters,
     "tabulated": tabulated_parameters,
+}
+
+#: Models whose parameters for a medium that varies per lane (textures, spectra) are prepared once from a
+#: medium whose channels span the field (the others prepare them per lane from ``PARAMETERS``).
+FIELD_PARAMETERS: dict[str, Callable] = {
+    "tabulated": tabulated_lane_parameters,
 }
 
 #: The closed-form diffusion models (the tabulated model reads tables that walks build).

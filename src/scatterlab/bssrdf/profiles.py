@@ -49,26 +49,36 @@ def model_profiles(medium: Medium, models: Sequence[str], incidence_deg: float, 
     return out
 
 
-def annulus_profiles(medium: Medium, models: Sequence[str], incidence_deg: float, edges_m: np.ndarray,
-                     *, points: int = 64) -> dict[str, np.ndarray]:
-    """Each model's exitance averaged over the annuli ``edges_m`` around xᵢ (what the reference's
-    azimuth-averaged bins measure): a midpoint rule in r² and 32 azimuths per annulus."""
+def cell_profiles(medium: Medium, models: Sequence[str], incidence_deg: float, edges_m: np.ndarray,
+                  azimuth_bins: int = 1, *, points: int = 64) -> dict[str, np.ndarray]:
+    """Each model's exitance averaged over the cells of the reference's polar grid around xᵢ: radii
+    ``edges_m`` × ``azimuth_bins`` equal sectors from φ = 0 (forward); (n_r, n_φ). A midpoint rule in r²
+    and in φ (32 azimuths per full turn, at least 4 per sector)."""
     n = np.array([0.0, 0.0, 1.0])
     wi = incident_direction(incidence_deg)
     u = (np.arange(points) + 0.5) / points
-    phi = (np.arange(32) + 0.5) * (2 * np.pi / 32)
+    per_sector = max(4, 32 // azimuth_bins)
     factor = 4.0 * np.pi * c_phi(1.0 / medium.eta)
     out = {}
     for name in models:
         params = model_parameters(name, medium, incidence_deg)
-        means = []
-        for lo, hi in zip(edges_m[:-1], edges_m[1:]):
-            r, p = np.meshgrid(np.sqrt(lo * lo + u * (hi * hi - lo * lo)), phi)
-            xo = np.stack([(r * np.cos(p)).ravel(), (r * np.sin(p)).ravel(), np.zeros(r.size)], axis=1)
-            means.append(float(np.mean(MODELS[name](medium, np.zeros(3), n, wi, xo, np.broadcast_to(n, xo.shape),
-                                                    params=params))))
-        out[name] = factor * np.array(means)
+        means = np.zeros((len(edges_m) - 1, azimuth_bins))
+        for i, (lo, hi) in enumerate(zip(edges_m[:-1], edges_m[1:])):
+            for j in range(azimuth_bins):
+                phi = (j + (np.arange(per_sector) + 0.5) / per_sector) * (2 * np.pi / azimuth_bins)
+                r, p = np.meshgrid(np.sqrt(lo * lo + u * (hi * hi - lo * lo)), phi)
+                xo = np.stack([(r * np.cos(p)).ravel(), (r * np.sin(p)).ravel(), np.zeros(r.size)], axis=1)
+                means[i, j] = np.mean(MODELS[name](medium, np.zeros(3), n, wi, xo, np.broadcast_to(n, xo.shape),
+                                                   params=params))
+        out[name] = factor * means
     return out
+
+
+def annulus_profiles(medium: Medium, models: Sequence[str], incidence_deg: float, edges_m: np.ndarray,
+                     *, points: int = 64) -> dict[str, np.ndarray]:
+    """Each model's exitance averaged over the annuli ``edges_m`` around xᵢ (what the reference's
+    azimuth-averaged bins measure)."""
+    return {k: v[:, 0] for k, v in cell_profiles(medium, models, incidence_deg, edges_m, 1, points=points).items()}
 
 
 def reference_profile(result: ReferenceResult, kind: str = "total") -> PlaneProfile:

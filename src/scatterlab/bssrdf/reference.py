@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scatterlab._validate import finite_in_range
+from scatterlab.bssrdf.empirical import rotate, sample_henyey_greenstein
 from scatterlab.bssrdf.fresnel import c_phi, fresnel_reflectance
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
@@ -83,26 +84,6 @@ class ReferenceResult:
     @property
     def azimuth_centres(self) -> np.ndarray:
         return 0.5 * (self.azimuth_edges[1:] + self.azimuth_edges[:-1])
-
-
-def _sample_hg(g: float, u: np.ndarray) -> np.ndarray:
-    """cos θ of the Henyey–Greenstein phase function (DATA.md)."""
-    if abs(g) < 1e-3:
-        return 1.0 - 2.0 * u
-    s = (1.0 - g * g) / (1.0 - g + 2.0 * g * u)
-    return np.clip((1.0 + g * g - s * s) / (2.0 * g), -1.0, 1.0)
-
-
-def _rotate(d: np.ndarray, cos_t: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    """Directions at angle (θ, φ) around unit vectors ``d``; orthonormal basis of Duff et al. 2017."""
-    x, y, z = d[:, 0], d[:, 1], d[:, 2]
-    sign = np.where(z >= 0, 1.0, -1.0)
-    a = -1.0 / (sign + z)
-    b = x * y * a
-    t1 = np.stack([1.0 + sign * x * x * a, sign * b, -sign * x], axis=1)
-    t2 = np.stack([b, sign + y * y * a, -y], axis=1)
-    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
-    return (t1 * (sin_t * np.cos(phi))[:, None] + t2 * (sin_t * np.sin(phi))[:, None] + d * cos_t[:, None])
 
 
 def simulate(
@@ -169,8 +150,8 @@ def simulate(
             weight = np.where(scatter, weight * albedo, weight)
             order = order + scatter
             idx = np.nonzero(scatter)[0]
-            cos = _sample_hg(g, rng.random(len(idx)))
-            dirs[idx] = _rotate(dirs[idx], cos, 2 * np.pi * rng.random(len(idx)))
+            cos = sample_henyey_greenstein(g, rng.random(len(idx)))
+            dirs[idx] = rotate(dirs[idx], cos, 2 * np.pi * rng.random(len(idx)))
             # connection: expected emergence along the new direction
             go_up = idx[dirs[idx, 2] > 0]
             if len(go_up):

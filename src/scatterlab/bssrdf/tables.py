@@ -108,7 +108,21 @@ class Settings:
     progress: bool = True
 
 
-SETTINGS = Settings()
+def _settings_from_environment() -> Settings:
+    """Defaults, or ``SCATTERLAB_BSSRDF_TABLES`` (a folder) and ``SCATTERLAB_BSSRDF_TABLE_WALKS`` when set (a
+    test session sets both, so that the processes it starts share its small tables and never the user's)."""
+    settings = Settings()
+    if os.environ.get("SCATTERLAB_BSSRDF_TABLES"):
+        settings.folder = Path(os.environ["SCATTERLAB_BSSRDF_TABLES"])
+    walks = os.environ.get("SCATTERLAB_BSSRDF_TABLE_WALKS")
+    if walks:
+        if not walks.isdigit() or int(walks) < 100:
+            raise ScatterLabError(f"SCATTERLAB_BSSRDF_TABLE_WALKS must be an integer ≥ 100, got {walks!r}")
+        settings.walks = int(walks)
+    return settings
+
+
+SETTINGS = _settings_from_environment()
 
 
 @dataclass

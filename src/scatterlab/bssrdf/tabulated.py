@@ -16,6 +16,7 @@ proportion to α′.
 
 from __future__ import annotations
 
+import sys
 from types import SimpleNamespace
 from typing import Any
 
@@ -88,6 +89,12 @@ def _theta_nodes(incidence_deg: float | None) -> list[int]:
 def log_exitance(corners, thetas, source: Table | None = None) -> np.ndarray:
     """log E over (θ nodes ``thetas``, radius bins, folded azimuth bins), blended over ``corners``."""
     source = source or table()
+    missing = [(*c, ith) for c, _ in corners for ith in thetas
+               if (*c, ith) not in source.nodes and not source.path((*c, ith)).exists()]
+    if missing and source.settings.progress:
+        print(f"the tabulated BSSRDF walks {len(missing)} table node(s) first (cached afterwards in "
+              f"{source.path(missing[0]).parent}; 'scatterlab bssrdf tabulate' builds them ahead)",
+              file=sys.stderr, flush=True)
     areas = cell_areas()
     out = np.zeros((len(thetas), len(areas), GRID.azimuth_bins))
     for (it, ig, ie), weight in corners:
@@ -117,9 +124,31 @@ def tabulated_parameters(m: Medium, *, incidence_deg: float | None = None,
         grids.append(grid)
         sigma.append(float(medium.reduced_sigma_t))
     grid = np.stack(grids)
-    return SimpleNamespace(channels=m.channels, grid=grid, flat=grid.ravel(), kernel_tables=("flat",),
+    return SimpleNamespace(channels=m.channels, lanes=False, flat=grid.ravel(), kernel_tables=("flat",),
                            sigma_t_p=tuple(sigma), norm=float(1.0 / (4.0 * np.pi * c_phi(1.0 / m.eta))),
                            shape=grid.shape[1:])
+
+
+def tabulated_lane_parameters(span: Medium, *, source: Table | None = None) -> SimpleNamespace:
+    """For media that vary per lane (textures, spectra): log E on the sub-grid of t and g nodes around every
+    channel of ``span`` (a medium whose channels sample the field), one node wider in t on each side, over
+    every θ node, blended over η. Lanes outside it are clamped to its edge."""
+    channels = [span.channel(c) for c in range(span.channels)] if span.channels else [span]
+    t_index, g_index = set(), set()
+    for medium in channels:
+        corners, _ = channel_corners(float(medium.reduced_albedo), float(medium.g), medium.eta)
+        t_index.update(c[0][0] for c in corners)
+        g_index.update(c[0][1] for c in corners)
+    t_lo, t_hi = max(min(t_index) - 1, 0), min(max(t_index) + 1, len(GRID.t_nodes) - 1)
+    g_lo, g_hi = min(g_index), max(g_index)
+    etas = bracket(GRID.eta_nodes, span.eta, "η")
+    thetas = list(range(len(GRID.theta_nodes)))
+    grid = np.stack([np.stack([log_exitance([((it, ig, ie), w) for ie, w in etas], thetas, source)
+                               for ig in range(g_lo, g_hi + 1)]) for it in range(t_lo, t_hi + 1)])
+    return SimpleNamespace(channels=span.channels, lanes=True, flat=grid.ravel(), kernel_tables=("flat",),
+                           norm=float(1.0 / (4.0 * np.pi * c_phi(1.0 / span.eta))), shape=grid.shape[2:],
+                           t_first=float(GRID.t_nodes[t_lo]), t_step=float(GRID.t_nodes[1] - GRID.t_nodes[0]),
+                           t_count=t_hi - t_lo + 1, g_nodes=tuple(GRID.g_nodes[g_lo:g_hi + 1]))
 
 
 def _lerp_index(ops, f, n):
@@ -130,13 +159,48 @@ def _lerp_index(ops, f, n):
     return i0, ops.select(w > 0.0, ops.minimum(i0 + 1.0, float(n - 1)), i0), w  # weight 0 reads one node only
 
 
+def _node_position(ops, value, nodes):
+    """The continuous index of ``value`` among increasing ``nodes`` (piecewise linear, clamped)."""
+    position = 0.0 * value
+    for k in range(len(nodes) - 1):
+        inside = value > nodes[k]
+        step = ops.minimum((value - nodes[k]) * (1.0 / (nodes[k + 1] - nodes[k])), 1.0)
+        position = position + ops.select(inside, step, 0.0)
+    return position
+
+
+def _entries(ops, p, m):
+    """Per channel (or lane entry): σt′, the grid corners [(flat offset, weight)] and a scale factor."""
+    slab = int(np.prod(p.shape))
+    if not p.lanes:
+        return [(float(sigma), [(c * slab, 1.0)], 1.0) for c, sigma in enumerate(p.sigma_t_p)]
+    out = []
+    n_g = len(p.g_nodes)
+    albedos, gs, sigmas = m.reduced_albedo, m.g, m.reduced_sigma_t
+    try:
+        count = len(albedos)  # channels, or a Dr.Jit spectrum's entries (RGB bands, wavelengths)
+    except TypeError:
+        albedos, gs, sigmas, count = [albedos], [gs], [sigmas], 1
+    for j in range(count):
+        alpha_p, g = albedos[j], gs[j]
+        t = ops.sqrt(ops.sqrt(ops.maximum(1.0 - alpha_p, 0.0)))
+        t_max = float(GRID.t_nodes[-1])
+        scale = ops.select(t > t_max, alpha_p * (1.0 / float(GRID.alpha_prime_nodes[-1])), 1.0)
+        t0, t1, wt = _lerp_index(ops, (ops.minimum(t, t_max) - p.t_first) * (1.0 / p.t_step), p.t_count)
+        g0, g1, wg = _lerp_index(ops, _node_position(ops, g, p.g_nodes), n_g)
+        corners = [((ti * n_g + gi) * slab, tw * gw) for ti, tw in ((t0, 1.0 - wt), (t1, wt))
+                   for gi, gw in ((g0, 1.0 - wg), (g1, wg))]
+        out.append((sigmas[j], corners, scale))
+    return out
+
+
 def tabulated_bssrdf(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUMPY, params: Any = None):
     """The tabulated BSSRDF's S_d (module docstring), in m⁻² sr⁻¹, per channel.
 
     Parameters
     ----------
     m : Medium
-        The medium: σs, σa (m⁻¹), g and the relative index η, per channel.
+        The medium: σs, σa (m⁻¹), g and the relative index η, per channel (or per lane in a kernel).
     xi, ni, wi : array_like
         Point of incidence (m), its outward normal and the direction towards the light, (..., 3).
     xo, no : array_like
@@ -144,7 +208,7 @@ def tabulated_bssrdf(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NU
     ops : SimpleNamespace, optional
         The array operations (numpy by default; the renderer passes Dr.Jit's).
     params : SimpleNamespace, optional
-        :func:`tabulated_parameters` of the medium, prepared once.
+        :func:`tabulated_parameters` of the medium (or :func:`tabulated_lane_parameters` of a field), prepared once.
 
     Returns
     -------
@@ -170,16 +234,17 @@ def tabulated_bssrdf(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NU
     f0, f1, wf = _lerp_index(ops, phi * (n_phi / np.pi) - 0.5, n_phi)
     r = ops.sqrt(ops.dot(x, x))
     values = []
-    for c, sigma in enumerate(p.sigma_t_p):
-        rt = ops.maximum(r * float(sigma), GRID.r_min)
+    for sigma, corners, scale in _entries(ops, p, m):
+        rt = ops.maximum(r * sigma, GRID.r_min)
         position = (ops.log(rt * (1.0 / GRID.r_min)) + (rt - GRID.r_min) * (1.0 / GRID.r_lin)) * (1.0 / GRID.du) + 0.5
         r0, r1, wr = _lerp_index(ops, position, n_r)
         beyond = position > float(n_r) - 0.5  # past the last bin (64 transport mean free paths): no table, 0
         total = 0.0
-        for ti, tw in ((t0, 1.0 - wt), (t1, wt)):
-            for ri, rw in ((r0, 1.0 - wr), (r1, wr)):
-                for fi, fw in ((f0, 1.0 - wf), (f1, wf)):
-                    index = ((c * n_theta + ti) * n_r + ri) * n_phi + fi
-                    total = total + tw * rw * fw * ops.gather(p.flat, index)
-        values.append(ops.select(beyond, 0.0, ops.exp(total) * (float(sigma) ** 2 * p.norm)))
+        for base, cw in corners:
+            for ti, tw in ((t0, 1.0 - wt), (t1, wt)):
+                for ri, rw in ((r0, 1.0 - wr), (r1, wr)):
+                    for fi, fw in ((f0, 1.0 - wf), (f1, wf)):
+                        index = base + (ti * n_r + ri) * n_phi + fi
+                        total = total + cw * tw * rw * fw * ops.gather(p.flat, index)
+        values.append(ops.select(beyond, 0.0, ops.exp(total) * (sigma * sigma * p.norm) * scale))
     return ops.stack_channels(values, p.channels)

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from scatterlab.bssrdf.models import MODELS
+from scatterlab.bssrdf.models import MODEL_LABELS, MODELS
 from scatterlab.cli._arguments import integer, number, positive_int
 from scatterlab.files import output_folder
 from scatterlab.render.backend import VARIANTS
@@ -181,11 +181,11 @@ def run_render(args: argparse.Namespace) -> int:
         from scatterlab.render.sss.maps.renderer import MapsRenderer
 
         renderer = MapsRenderer(description, options, width=args.width, height=args.height, seed=args.seed)
-        how = f"scattered-radiosity maps, {description.model} dipole, {options.maps} maps; 1 spp = 1 frame"
+        how = f"scattered-radiosity maps, {MODEL_LABELS[description.model]}, {options.maps} maps; 1 spp = 1 frame"
     else:
         scene = load_scene(description, method=args.method, estimator=args.estimator, width=args.width,
                            height=args.height, surface_samples=args.surface_samples, variant=args.variant)
-        how = args.method if args.method == "volume" else f"{description.model} dipole, {args.estimator} estimator"
+        how = args.method if args.method == "volume" else f"{MODEL_LABELS[description.model]}, {args.estimator} estimator"
     rendered = render_and_write(scene, args, default_spp=256, label=how, renderer=renderer)
     if rendered is None:
         return 130

@@ -1,4 +1,4 @@
-"""The viewer's translucent-object mode: scattered-radiosity maps with a material picker and a movable light.
+"""The viewer's translucent-object mode: scattered-radiosity maps with material and BSSRDF-model pickers and a movable light.
 
 The worker renders with :class:`~scatterlab.render.sss.maps.renderer.MapsRenderer`. Orbiting the
 camera keeps the maps (view independence, paper III §3.2): the image stays converged and goes on
@@ -12,6 +12,7 @@ import time
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
+from scatterlab.bssrdf.models import MODELS
 from scatterlab.materials.measured import names as material_names
 from scatterlab.render.scenes.translucent import TranslucentScene
 from scatterlab.viewer.state import EditableState
@@ -33,18 +34,19 @@ class TranslucentViewState(EditableState):
     azimuth_deg: float = 0.0
     elevation_deg: float = 20.0
     distance: float = 3.2
+    model: str = "directional"
 
     RANGES: ClassVar[dict[str, tuple]] = RANGES
-    CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {"material": tuple(material_names())}
+    CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {"material": tuple(material_names()), "model": tuple(MODELS)}
     DISTANCE: ClassVar[str] = "distance"
 
     @classmethod
     def from_scene(cls, scene: TranslucentScene) -> TranslucentViewState:
         return cls(scene.material, scene.size_m, scene.light.azimuth_deg, scene.light.elevation_deg,
-                   scene.camera.azimuth_deg, scene.camera.elevation_deg, scene.camera.distance)
+                   scene.camera.azimuth_deg, scene.camera.elevation_deg, scene.camera.distance, scene.model)
 
     def apply(self, scene: TranslucentScene) -> TranslucentScene:
-        return replace(scene, material=self.material, size_m=self.size_m,
+        return replace(scene, material=self.material, size_m=self.size_m, model=self.model,
                        light=replace(scene.light, azimuth_deg=self.light_azimuth_deg,
                                      elevation_deg=self.light_elevation_deg),
                        camera=replace(scene.camera, azimuth_deg=self.azimuth_deg, elevation_deg=self.elevation_deg,

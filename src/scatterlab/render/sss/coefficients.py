@@ -149,6 +149,15 @@ class MediumField:
         fraction = position - mi.Float(index)
         return dr.lerp(dr.gather(mi.Float, self._table, index), dr.gather(mi.Float, self._table, index + 1), fraction)
 
+    def span(self) -> Medium:
+        """Every summarised texel's bands as the channels of one medium: the range the field covers."""
+        samples = {name: value.summary() for name, value in self.values.items()}
+        texels = max(len(s) for s in samples.values())
+        s = {name: np.broadcast_to(v, (texels, 3)).ravel() for name, v in samples.items()}
+        if self.kind == "artist":
+            return artist_medium(s["albedo"], s["mfp"], model=self.model, eta=self.eta, g=s["g"])
+        return Medium(s["sigma_s"], s["sigma_a"], s["g"], self.eta)
+
     def _representative(self) -> Medium:
         """One RGB medium standing for the field (per band, the median over the texels): it chooses the
         estimators' sampling radii, and loading checks every summarised texel is a valid medium."""

@@ -13,9 +13,8 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from scatterlab.bssrdf.models import MODELS, PARAMETERS
+from scatterlab.bssrdf.models import FIELD_PARAMETERS, MODELS, PARAMETERS
 from scatterlab.bssrdf.medium import Medium
-from scatterlab.errors import ScatterLabError
 
 
 def drjit_ops() -> SimpleNamespace:
@@ -28,7 +27,7 @@ def drjit_ops() -> SimpleNamespace:
         floor=dr.floor,
         minimum=dr.minimum,
         gather=lambda table, index: dr.gather(mi.Float, table, mi.UInt32(index)),
-        stack_channels=lambda values, channels: mi.Color3f(*values) if len(values) == 3 else values[0],
+        stack_channels=lambda values, channels: mi.Spectrum(*values) if len(values) > 1 else values[0],
         sqrt=lambda x: dr.sqrt(dr.maximum(x, 0.0)),
         select=dr.select,
         maximum=dr.maximum,
@@ -74,16 +73,16 @@ class ModelEvaluator:
                 params = drjit_parameters(PARAMETERS[model](self.medium))
             scatters = mi.Color3f(*(float(a > 0) for a in np.asarray(self.medium.reduced_albedo))) > 0
             self.constant = Profile(self._model, self.medium, params, scatters, self._ops)
+        elif model in FIELD_PARAMETERS:  # prepared once for the whole field, read per lane
+            self._field_params = drjit_parameters(FIELD_PARAMETERS[model](self.field.span()))
 
     def at(self, si: Any, active: Any = True) -> Profile:
         """The profile for exit points ``si``: their medium (texel, wavelengths) with the model's parameters."""
         if self.constant is not None:
             return self.constant
-        if self._name == "tabulated":
-            raise ScatterLabError("the tabulated BSSRDF needs constant RGB coefficients for now (an RGB variant, "
-                                  "no textures); a spectral or textured medium: use an analytic model")
         lanes = self.field.at(si, active)
-        return Profile(self._model, lanes, PARAMETERS[self._name](lanes), lanes.reduced_albedo > 0, self._ops)
+        params = self._field_params if self._name in FIELD_PARAMETERS else PARAMETERS[self._name](lanes)
+        return Profile(self._model, lanes, params, lanes.reduced_albedo > 0, self._ops)
 
 
 class Profile:
