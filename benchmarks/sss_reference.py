@@ -164,7 +164,7 @@ def main() -> int:
     if args.part in ("models", "both"):
         records += models(args)[0]
     if args.part == "figure":
-        case_records, images = models(args, cases=[MODEL_CASES[1]])
+        case_records, images = models(args, cases=[case for case in MODEL_CASES if case[0] == "bunny side"])
         records += case_records
         save_figure(images, args.figure or "benchmarks/sss_models.png")
     _report(records, variant, args)

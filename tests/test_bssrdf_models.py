@@ -17,6 +17,7 @@ from scatterlab.bssrdf import (
     fresnel_transmittance,
     total_diffuse_reflectance,
 )
+from scatterlab.bssrdf.models import ANALYTIC
 from scatterlab.bssrdf.reflectance import analytic_diffuse_reflectance
 
 Z = np.array([0.0, 0.0, 1.0])
@@ -158,7 +159,7 @@ def test_directional_dipole_shifts_light_forward_at_oblique_incidence():
 
 def test_channels_and_clamping():
     m = Medium(np.array([1000.0, 2000.0, 3000.0]), np.array([1.0, 10.0, 100.0]), 0.0, 1.3)
-    for model in MODELS:
+    for model in ANALYTIC:  # the tabulated model: tests/test_bssrdf_tabulated.py
         values = evaluate(model, m, [[1e-3, 0, 0], [5e-3, 2e-3, 0]], incident(40))
         assert values.shape == (2, 3) and np.all(values >= 0)
         for c in range(3):
@@ -198,7 +199,8 @@ def test_drjit_kernels_evaluate_the_same_formulas():
     wi = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=1)
     z = np.broadcast_to(Z, (n, 3))
     vec = lambda a: mi.Vector3f(*np.asarray(a, np.float32).T)  # noqa: E731
-    for name, model in MODELS.items():
+    for name in ANALYTIC:  # the tabulated model: tests/test_bssrdf_tabulated.py
+        model = MODELS[name]
         expected = model(m, np.zeros((n, 3)), z, wi, xo, z)
         got = model(m, vec(np.zeros((n, 3))), vec(z), vec(wi), vec(xo), vec(z), ops=drjit_ops(),
                     params=drjit_parameters(PARAMETERS[name](m)))

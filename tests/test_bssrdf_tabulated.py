@@ -304,6 +304,10 @@ def test_the_field_path_reads_the_same_table_as_the_channel_path():
     lanes = MODELS["tabulated"](m, np.zeros(3), Z, wi, x, np.broadcast_to(Z, x.shape),
                                 params=tabulated_lane_parameters(m))
     assert np.allclose(lanes, channels, rtol=1e-9)
+    assert channels.shape == (3, 3) and np.all(channels >= 0)
+    for c in range(3):  # each channel alone, as a scalar medium
+        alone = MODELS["tabulated"](m.channel(c), np.zeros(3), Z, wi, x, np.broadcast_to(Z, x.shape))
+        assert np.allclose(alone, channels[:, c], rtol=1e-12)
 
 
 @pytest.mark.parametrize("incidence", [30.0, 45.0, 70.0])
