@@ -27,8 +27,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Callable
-
 import numpy as np
 
 from scatterlab._validate import finite_in_range
@@ -122,7 +120,6 @@ def walk(
     seed: int = 0,
     connections: bool = True,
     max_events: int = 100_000,
-    should_stop: Callable[[], bool] | None = None,
 ) -> WalkResult:
     """Run ``walks`` photon random walks for one (albedo, g, η, θᵢ) and bin their emergence (σt = 1).
 
@@ -142,8 +139,6 @@ def walk(
         Use the connection estimator of note VIII §1 (default) instead of tallying actual exits.
     max_events : int
         A safety cap on events per walk (never reached for albedo < 1 in practice).
-    should_stop : callable, optional
-        Polled every 64 events; when it returns True the walk raises KeyboardInterrupt (nothing is kept).
 
     Returns
     -------
@@ -179,11 +174,9 @@ def walk(
     weight = np.ones(len(pos))
     order = np.zeros(len(pos), dtype=np.int64)
     batch = np.repeat(np.arange(batches), per_batch)
-    for step in range(max_events):
+    for _ in range(max_events):
         if len(pos) == 0:
             break
-        if should_stop is not None and step % 64 == 63 and should_stop():
-            raise KeyboardInterrupt
         s = -np.log1p(-rng.random(len(pos)))
         up = dirs[:, 2] > 0
         to_surface = np.where(up, -pos[:, 2] / np.where(up, dirs[:, 2], 1.0), np.inf)

@@ -16,7 +16,6 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable
 
 import numpy as np
 
@@ -137,19 +136,19 @@ class Table:
         name = "node_t{}_g{}_eta{}_th{}_w{}_s{}_v{}.npz".format(*key, s.walks, s.seed, FORMAT_VERSION)
         return (s.folder or cache_folder()) / name
 
-    def node(self, key: tuple[int, int, int, int], *, should_stop: Callable[[], bool] | None = None) -> Node:
+    def node(self, key: tuple[int, int, int, int]) -> Node:
         """The node at grid indices (t, g, η, θ): from memory, the cache, or a new walk."""
         if key in self.nodes:
             return self.nodes[key]
         path = self.path(key)
         node = _load_node(path) if path.exists() else None
         if node is None:
-            node = self.build(key, should_stop=should_stop)
+            node = self.build(key)
             _save_nodes(path, [node])
         self.nodes[key] = node
         return node
 
-    def build(self, key: tuple[int, int, int, int], *, should_stop: Callable[[], bool] | None = None) -> Node:
+    def build(self, key: tuple[int, int, int, int]) -> Node:
         """Walk the photons of one node (σt = 1; radii converted to transport mean free paths)."""
         it, ig, ie, ith = key
         alpha_p, g = float(GRID.alpha_prime_nodes[it]), GRID.g_nodes[ig]
@@ -163,7 +162,7 @@ class Table:
                   file=sys.stderr, end="", flush=True)
         result = walk(albedo, g, eta, theta, GRID.radius_edges / sigma_t_p, azimuth_bins=GRID.azimuth_bins,
                       cos_bins=GRID.cos_bins, walks=s.walks, batches=s.batches,
-                      seed=s.seed * 1_000_003 + hash_key(key), should_stop=should_stop)
+                      seed=s.seed * 1_000_003 + hash_key(key))
         if s.progress:
             print(f" {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
         single, single_error = result.mean_and_error(result.single)
@@ -174,11 +173,6 @@ class Table:
                           batches=s.batches, seed=s.seed, events=result.events, seconds=result.seconds,
                           version=FORMAT_VERSION, estimator="connections (note VIII §1)")
         return Node(key, single, multiple, error, float(escaped), float(escaped_error), provenance)
-
-    def ensure(self, keys: Iterable[tuple[int, int, int, int]], *,
-               should_stop: Callable[[], bool] | None = None) -> list[Node]:
-        """Every node of ``keys`` (built in order, each cached as soon as it is done)."""
-        return [self.node(k, should_stop=should_stop) for k in keys]
 
 
 def hash_key(key: tuple[int, int, int, int]) -> int:
