@@ -71,18 +71,21 @@ def grey_scenes(mi, grey_merl_file: str) -> dict:
     sensor = lambda width, height, origin, target: {  # noqa: E731
         "type": "perspective", "fov": 35, "to_world": T().look_at(origin=origin, target=target, up=[0, 0, 1]),
         "film": {"type": "hdrfilm", "width": width, "height": height, "rfilter": {"type": "box"}}}
-    spheres = mi.load_dict({
-        "type": "scene", "integrator": {"type": "sss_reference", "max_depth": 8},
-        "sensor": sensor(48, 24, [0, -0.5, 0.06], [0, 0, 0.02]),
-        "translucent": {"type": "sphere", "center": [-0.05, 0, 0.03], "radius": 0.03,
-                        "bsdf": {"type": "bssrdf", "sigma_s": 400.0, "sigma_a": 4.0, "g": 0.0, "eta": 1.3,
-                                 "model": "better"}},
-        "measured": {"type": "sphere", "center": [0.05, 0, 0.03], "radius": 0.03,
-                     "bsdf": {"type": "merl", "filename": grey_merl_file}},
-        "floor": {"type": "rectangle", "to_world": T().scale(0.5), "bsdf": {"type": "diffuse"}},
-        "sky": {"type": "constant", "radiance": {"type": "rgb", "value": 0.5}},
-        "sun": {"type": "point", "position": [0.1, -0.2, 0.3], "intensity": {"type": "rgb", "value": 0.05}},
-    })
+    def sss_scene(bsdf: dict, **others) -> object:
+        """A translucent sphere (and ``others``) on a floor under sky and sun, through ``sss_reference``."""
+        return mi.load_dict({
+            "type": "scene", "integrator": {"type": "sss_reference", "max_depth": 8},
+            "sensor": sensor(48, 24, [0, -0.5, 0.06], [0, 0, 0.02]),
+            "translucent": {"type": "sphere", "center": [-0.05, 0, 0.03], "radius": 0.03, "bsdf": bsdf},
+            **others,
+            "floor": {"type": "rectangle", "to_world": T().scale(0.5), "bsdf": {"type": "diffuse"}},
+            "sky": {"type": "constant", "radiance": {"type": "rgb", "value": 0.5}},
+            "sun": {"type": "point", "position": [0.1, -0.2, 0.3], "intensity": {"type": "rgb", "value": 0.05}},
+        })
+
+    spheres = sss_scene({"type": "bssrdf", "sigma_s": 400.0, "sigma_a": 4.0, "g": 0.0, "eta": 1.3, "model": "better"},
+                        measured={"type": "sphere", "center": [0.05, 0, 0.03], "radius": 0.03,
+                                  "bsdf": {"type": "merl", "filename": grey_merl_file}})
     left, right = _boxes(24, 48, (8, 16, 8, 16), (8, 16, 32, 40))
     cube = mi.load_dict({
         "type": "scene", "integrator": {"type": "volpath_mnee", "max_depth": 128},
@@ -98,16 +101,8 @@ def grey_scenes(mi, grey_merl_file: str) -> dict:
     })
     (block,) = _boxes(24, 32, (6, 18, 8, 24))
     # the tabulated model: per channel in RGB, per wavelength (its field path) in spectral
-    tabulated = mi.load_dict({
-        "type": "scene", "integrator": {"type": "sss_reference", "max_depth": 8},
-        "sensor": sensor(48, 24, [0, -0.5, 0.06], [0, 0, 0.02]),
-        "translucent": {"type": "sphere", "center": [-0.05, 0, 0.03], "radius": 0.03,
-                        "bsdf": {"type": "bssrdf", "sigma_s": 300.0, "sigma_a": 30.0, "g": 0.0, "eta": 1.3,
-                                 "model": "tabulated"}},
-        "floor": {"type": "rectangle", "to_world": T().scale(0.5), "bsdf": {"type": "diffuse"}},
-        "sky": {"type": "constant", "radiance": {"type": "rgb", "value": 0.5}},
-        "sun": {"type": "point", "position": [0.1, -0.2, 0.3], "intensity": {"type": "rgb", "value": 0.05}},
-    })
+    tabulated = sss_scene({"type": "bssrdf", "sigma_s": 300.0, "sigma_a": 30.0, "g": 0.0, "eta": 1.3,
+                           "model": "tabulated"})
     return {"spheres": _passes(mi, spheres, [left, right], spp=8, seed=0),
             "cube": _passes(mi, cube, [block], spp=8, seed=0),
             "tabulated": _passes(mi, tabulated, [left], spp=8, seed=0)}

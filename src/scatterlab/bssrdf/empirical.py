@@ -6,14 +6,13 @@ Henyey–Greenstein, loses weight by the albedo (Russian roulette once light), a
 with probability R₂₁ or leaves (note VIII, steps 1–6).
 
 With ``connections`` (the note's §1) every scattering event at x_p is also connected to points x′ₒ on the
-surface sampled in the bins' polar coordinates: one bin chosen uniformly per sample, x′ₒ uniform in the
-ring's area. Each sample adds
-
-    w α p(ω_p · ω₂₁) e^{−σt d} T₂₁(ω₂₁ · n) (ω₂₁ · n) / d² · n_r A_ring / K,      d = ‖x′ₒ − x_p‖,
-
-the flux reaching the surface element from the event (radiance of the event times the geometry term, the
-smooth interface's transmittance; the note's three-point form), divided by the sample's area density. The
-exits themselves are then not tallied (they would count twice); the walk still reflects with R₂₁.
+surface, each reached through a sampled direction ω (one from the phase function, one cosine-weighted over
+the upper hemisphere). The flux the event sends to the surface element around x′ₒ per solid angle is
+w α p(ω_p · ω) e^{−σt d} T₂₁(ω · n) (the note's three-point form, d = ‖x′ₒ − x_p‖), and each sample adds it
+divided by the sum of the two directions' densities (the balance heuristic, Veach 1997, Eq. 9.4). (The
+note's exit points uniform in each bin had more variance than tallying exits: the 1/d² near the event is
+left unsampled.) The exits themselves are then not tallied (they would count twice); the walk still
+reflects with R₂₁.
 Without connections a walk's weight is tallied where it actually leaves (the note's step 6b).
 
 Tallies are ρ(A_o, Ω_o), emergent power per transmitted power, in bins of exit radius (the given edges),
@@ -27,6 +26,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+
 import numpy as np
 
 from scatterlab._validate import finite_in_range
@@ -55,9 +55,14 @@ class WalkResult:
     def total(self) -> np.ndarray:
         return self.single + self.multiple
 
-    def mean_and_error(self, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Mean over batches and its standard error."""
-        return counts.mean(axis=0), counts.std(axis=0, ddof=1) / np.sqrt(counts.shape[0])
+    @staticmethod
+    def mean_and_error(counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return batch_mean_and_error(counts)
+
+
+def batch_mean_and_error(counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean over independent batches (axis 0) and its standard error."""
+    return counts.mean(axis=0), counts.std(axis=0, ddof=1) / np.sqrt(counts.shape[0])
 
 
 def henyey_greenstein(g: float, cos_theta: np.ndarray) -> np.ndarray:
@@ -93,11 +98,9 @@ class _Bins:
         self.n_r = len(radius_edges) - 1
         self.cells = self.n_r * azimuth_bins * cos_bins
 
-    def index(self, r: np.ndarray, x: np.ndarray, y: np.ndarray, cos_inside: np.ndarray,
-              ri: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def index(self, x: np.ndarray, y: np.ndarray, cos_inside: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(flat index, inside the binned disc) of exits at (x, y) whose inner direction has ``cos_inside``."""
-        if ri is None:
-            ri = np.searchsorted(self.edges, r, side="right") - 1
+        ri = np.searchsorted(self.edges, np.hypot(x, y), side="right") - 1
         phi = np.abs(np.arctan2(y, x))  # folded onto [0, π]
         pi_ = np.minimum((phi / np.pi * self.n_phi).astype(np.int64), self.n_phi - 1)
         cos_out = np.sqrt(np.maximum(0.0, 1.0 - self.eta * self.eta * (1.0 - cos_inside * cos_inside)))
@@ -188,7 +191,7 @@ def walk(
         escaped += np.bincount(batch[leave], weights=weight[leave], minlength=batches)
         if not connections and leave.any():
             x, y = pos[leave, 0], pos[leave, 1]
-            flat, inside = bins.index(np.hypot(x, y), x, y, dirs[leave, 2])
+            flat, inside = bins.index(x, y, dirs[leave, 2])
             tallies.add(bins, batch[leave], flat, inside, weight[leave], order[leave] == 1)
         dirs[reflect, 2] *= -1.0
         keep = ~leave
@@ -258,5 +261,5 @@ def _connect(tallies, bins, rng, batch, pos, dirs, weight, first, g, eta) -> Non
         phase = henyey_greenstein(g, np.sum(w * dirs, axis=1))
         transmit = 1.0 - fresnel_reflectance(cos_inside, 1.0 / eta)
         value = np.where(up, weight * phase * np.exp(-d) * transmit / (phase + cos_inside / np.pi), 0.0)
-        flat, inside = bins.index(np.hypot(x, y), x, y, cos_inside)
+        flat, inside = bins.index(x, y, cos_inside)
         tallies.add(bins, batch, flat, inside & up, value, first)

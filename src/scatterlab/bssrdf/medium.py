@@ -95,6 +95,10 @@ class Medium(DerivedCoefficients):
         """Number of colour channels (0 for a scalar medium)."""
         return int(np.size(self.sigma_s)) if np.ndim(self.sigma_s) else 0
 
+    def each_channel(self) -> list[Medium]:
+        """Every colour channel as a scalar medium (``[self]`` for a scalar medium)."""
+        return [self.channel(c) for c in range(self.channels)] if self.channels else [self]
+
     def channel(self, index: int) -> Medium:
         """One colour channel as a scalar medium."""
         if not self.channels:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scatterlab._validate import finite_in_range
-from scatterlab.bssrdf.empirical import rotate, sample_henyey_greenstein
+from scatterlab.bssrdf.empirical import batch_mean_and_error, rotate, sample_henyey_greenstein
 from scatterlab.bssrdf.fresnel import c_phi, fresnel_reflectance
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
@@ -45,11 +45,6 @@ class ReferenceResult:
     walks: int
     seconds: float
 
-    def _mean_and_error(self, counts: np.ndarray):
-        mean = counts.mean(axis=0)
-        error = counts.std(axis=0, ddof=1) / np.sqrt(counts.shape[0])
-        return mean, error
-
     def _counts(self, kind: str) -> np.ndarray:
         if kind not in ("single", "multiple", "total"):
             raise ScatterLabError("kind must be 'single', 'multiple' or 'total'")
@@ -66,12 +61,12 @@ class ReferenceResult:
         per_cell = self._counts(kind).sum(axis=3)
         if azimuth_average:
             areas = self.bin_areas_m2.sum(axis=1)
-            return self._mean_and_error(per_cell.sum(axis=2) / areas)
-        return self._mean_and_error(per_cell / self.bin_areas_m2)
+            return batch_mean_and_error(per_cell.sum(axis=2) / areas)
+        return batch_mean_and_error(per_cell / self.bin_areas_m2)
 
     def diffuse_reflectance(self, kind: str = "total"):
         """Total emergent power per transmitted power inside the binned disc: (mean, error)."""
-        return self._mean_and_error(self._counts(kind).sum(axis=(1, 2, 3)))
+        return batch_mean_and_error(self._counts(kind).sum(axis=(1, 2, 3)))
 
     def model_exitance(self, s_d: np.ndarray) -> np.ndarray:
         """What a model's S_d predicts for :meth:`exitance`: 4π C_φ(1/η) S_d (Fresnel-weighted exit)."""

@@ -6,7 +6,7 @@ import numpy as np
 from scipy import integrate
 
 from scatterlab.bssrdf.dipoles import better_dipole_parameters, standard_dipole_parameters
-from scatterlab.bssrdf.models import MODELS, model_parameters
+from scatterlab.bssrdf.models import MODELS, check_model, model_parameters
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
 
@@ -56,11 +56,10 @@ def total_diffuse_reflectance(model: str, m: Medium, *, incidence_deg: float = 0
     ndarray
         R_d per channel.
     """
-    if model not in MODELS:
-        raise ScatterLabError(f"unknown BSSRDF model {model!r}; choose one of {', '.join(MODELS)}")
+    check_model(model)
     if incidence_deg == 0.0:
         return _normal_incidence_reflectance(model, m)
-    channels = [m.channel(c) for c in range(m.channels)] if m.channels else [m]
+    channels = m.each_channel()
     theta = np.radians(incidence_deg)
     wi = np.array([-np.sin(theta), 0.0, np.cos(theta)])
     n = np.array([0.0, 0.0, 1.0])
@@ -88,7 +87,7 @@ def _normal_incidence_reflectance(model: str, m: Medium) -> np.ndarray:
     u = np.logspace(low, high, int((high - low) * NODES_PER_DECADE) + 1)
     n = np.array([0.0, 0.0, 1.0])
     out = []
-    for medium in ([m.channel(c) for c in range(m.channels)] if m.channels else [m]):
+    for medium in m.each_channel():
         r = u / float(medium.reduced_sigma_t)
         xo = np.stack([r, np.zeros_like(r), np.zeros_like(r)], axis=1)
         s_d = MODELS[model](medium, np.zeros(3), n, n, xo, np.broadcast_to(n, xo.shape),

@@ -165,7 +165,7 @@ class Table:
                       seed=s.seed * 1_000_003 + hash_key(key))
         if s.progress:
             print(f" {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
-        single, single_error = result.mean_and_error(result.single)
+        single, _ = result.mean_and_error(result.single)
         multiple, _ = result.mean_and_error(result.multiple)
         _, error = result.mean_and_error(result.total)
         escaped, escaped_error = result.mean_and_error(result.escaped)
@@ -192,7 +192,8 @@ def bracket(nodes: np.ndarray | tuple[float, ...], value: float, name: str) -> l
     return [(k, float(x)) for k, x in pairs if x > 1e-9]
 
 
-def node_arrays(node: Node) -> dict[str, np.ndarray]:
+def _node_arrays(node: Node) -> dict[str, np.ndarray]:
+    """A node's arrays under its key's prefix (one .npz holds many nodes)."""
     prefix = "n{}_{}_{}_{}_".format(*node.key)
     out = {prefix + "single": node.single, prefix + "multiple": node.multiple, prefix + "error": node.error,
            prefix + "escaped": np.array([node.escaped, node.escaped_error]),
@@ -207,7 +208,7 @@ def _save_nodes(path: Path, nodes: list[Node], *, overwrite: bool = True) -> Non
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays = {"format_version": np.array(FORMAT_VERSION), "radius_edges": GRID.radius_edges}
     for node in nodes:
-        arrays.update(node_arrays(node))
+        arrays.update(_node_arrays(node))
 
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as f:

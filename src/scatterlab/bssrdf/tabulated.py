@@ -70,7 +70,7 @@ def channel_corners(alpha_prime: float, g: float, eta: float) -> tuple[list[tupl
 
 def needed_nodes(m: Medium, incidence_deg: float | None = None) -> list[tuple[int, int, int, int]]:
     """The table nodes (t, g, η, θ indices) that evaluating ``m`` reads: every θ, or those around one incidence."""
-    channels = [m.channel(c) for c in range(m.channels)] if m.channels else [m]
+    channels = m.each_channel()
     thetas = _theta_nodes(incidence_deg)
     keys = []
     for medium in channels:
@@ -113,7 +113,7 @@ def tabulated_parameters(m: Medium, *, incidence_deg: float | None = None,
     With ``incidence_deg`` only the θ nodes around it are read (a profile at one incidence); the others
     are NaN, so an evaluation at another angle cannot pass unnoticed.
     """
-    channels = [m.channel(c) for c in range(m.channels)] if m.channels else [m]
+    channels = m.each_channel()
     n_theta = len(GRID.theta_nodes)
     thetas = _theta_nodes(incidence_deg)
     grids, sigma = [], []
@@ -133,7 +133,7 @@ def tabulated_lane_parameters(span: Medium, *, source: Table | None = None) -> S
     """For media that vary per lane (textures, spectra): log E on the sub-grid of t and g nodes around every
     channel of ``span`` (a medium whose channels sample the field), one node wider in t on each side, over
     every θ node, blended over η. Lanes outside it are clamped to its edge."""
-    channels = [span.channel(c) for c in range(span.channels)] if span.channels else [span]
+    channels = span.each_channel()
     t_index, g_index = set(), set()
     for medium in channels:
         corners, _ = channel_corners(float(medium.reduced_albedo), float(medium.g), medium.eta)

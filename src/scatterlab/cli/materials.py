@@ -142,9 +142,8 @@ def run_tabulate(args: argparse.Namespace) -> int:
     if args.material:
         medium = material(args.material).medium()
     else:
-        albedo = np.array(args.albedo)
-        medium = Medium(albedo, 1.0 - albedo, np.full(len(albedo), args.g), args.eta) if len(albedo) > 1 \
-            else Medium(albedo[0], 1.0 - albedo[0], args.g, args.eta)
+        albedo = np.array(args.albedo)  # one channel per value (σt = 1; the table is dimensionless)
+        medium = Medium(albedo, 1.0 - albedo, np.full(len(albedo), args.g), args.eta)
     if args.out:
         check_writable(args.out, overwrite=args.overwrite)
     settings = replace(tables.SETTINGS, walks=args.walks or tables.SETTINGS.walks)

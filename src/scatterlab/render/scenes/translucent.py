@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from scatterlab._validate import check_fields
-from scatterlab.bssrdf.models import MODELS
+from scatterlab.bssrdf.models import check_model
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
 from scatterlab.geometry import TriangleMesh
@@ -94,8 +94,7 @@ class TranslucentScene:
             raise ScatterLabError("give mesh_file (a .ply or .obj) exactly when shape is 'mesh'")
         if self.mesh_file and Path(self.mesh_file).suffix.lower() not in (".ply", ".obj"):
             raise ScatterLabError(f"mesh_file must be a .ply or .obj file, got {self.mesh_file!r}")
-        if self.model not in MODELS:
-            raise ScatterLabError(f"unknown BSSRDF model {self.model!r}; choose one of {', '.join(MODELS)}")
+        check_model(self.model)
         if self.camera.distance < CAMERA_MIN_DISTANCE:
             raise ScatterLabError(f"camera.distance must be ≥ {CAMERA_MIN_DISTANCE} object sizes, "
                                   f"got {self.camera.distance!r}")

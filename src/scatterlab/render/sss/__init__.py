@@ -16,7 +16,7 @@ The submodules import Mitsuba at import time: import them after the variant is c
 """
 from __future__ import annotations
 
-from scatterlab.bssrdf.models import MODELS
+from scatterlab.bssrdf.models import check_model
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.errors import ScatterLabError
 
@@ -35,8 +35,7 @@ def plugin_dict(medium: Medium, model: str) -> dict:
     """The ``load_dict`` entry of the ``bssrdf`` BSDF for a three-channel medium and a model name."""
     from scatterlab.render.backend import mitsuba
 
-    if model not in MODELS:
-        raise ScatterLabError(f"unknown BSSRDF model {model!r}; choose one of {', '.join(MODELS)}")
+    check_model(model)
     if medium.channels != 3:
         raise ScatterLabError("a translucent object needs an RGB medium (three channels)")
     mi = mitsuba()

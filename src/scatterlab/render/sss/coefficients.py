@@ -21,6 +21,7 @@ per metre keep their size; a nested texture is evaluated at the path's wavelengt
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import drjit as dr
@@ -149,28 +150,21 @@ class MediumField:
         fraction = position - mi.Float(index)
         return dr.lerp(dr.gather(mi.Float, self._table, index), dr.gather(mi.Float, self._table, index + 1), fraction)
 
+    @cached_property
     def span(self) -> Medium:
-        """Every summarised texel's bands as the channels of one medium: the range the field covers."""
+        """Every summarised texel's bands as the channels of one medium: the range the field covers (building
+        it checks every summarised texel is a valid medium)."""
         samples = {name: value.summary() for name, value in self.values.items()}
         texels = max(len(s) for s in samples.values())
         s = {name: np.broadcast_to(v, (texels, 3)).ravel() for name, v in samples.items()}
         if self.kind == "artist":
+            if np.any(s["mfp"] <= 0):
+                raise ScatterLabError(f"bssrdf material: mfp must be > 0 m everywhere, got minimum {s['mfp'].min():g}")
             return artist_medium(s["albedo"], s["mfp"], model=self.model, eta=self.eta, g=s["g"])
         return Medium(s["sigma_s"], s["sigma_a"], s["g"], self.eta)
 
     def _representative(self) -> Medium:
         """One RGB medium standing for the field (per band, the median over the texels): it chooses the
-        estimators' sampling radii, and loading checks every summarised texel is a valid medium."""
-        samples = {name: value.summary() for name, value in self.values.items()}
-        texels = max(len(s) for s in samples.values())
-        s = {name: np.broadcast_to(v, (texels, 3)) for name, v in samples.items()}
-        if self.kind == "artist":
-            if np.any(s["mfp"] <= 0):
-                raise ScatterLabError(f"bssrdf material: mfp must be > 0 m everywhere, got minimum {s['mfp'].min():g}")
-            flat = artist_medium(s["albedo"].ravel(), s["mfp"].ravel(), model=self.model, eta=self.eta,
-                                 g=s["g"].ravel())  # every texel's bands as channels of one medium
-            sigma_s, sigma_a = flat.sigma_s.reshape(texels, 3), flat.sigma_a.reshape(texels, 3)
-        else:
-            sigma_s, sigma_a = s["sigma_s"], s["sigma_a"]
-            Medium(sigma_s.ravel(), sigma_a.ravel(), s["g"].ravel(), self.eta)  # raises on any invalid texel
-        return Medium(np.median(sigma_s, axis=0), np.median(sigma_a, axis=0), np.median(s["g"], axis=0), self.eta)
+        estimators' sampling radii."""
+        bands = {name: np.reshape(getattr(self.span, name), (-1, 3)) for name in ("sigma_s", "sigma_a", "g")}
+        return Medium(*(np.median(v, axis=0) for v in bands.values()), self.eta)

@@ -14,7 +14,7 @@ from typing import Any
 import drjit as dr
 import mitsuba as mi
 
-from scatterlab.bssrdf.models import MODELS
+from scatterlab.bssrdf.models import check_model
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.sss.coefficients import MediumField, Value
 
@@ -61,8 +61,7 @@ class BSSRDFMaterial(mi.BSDF):
     def __init__(self, props: Any) -> None:
         super().__init__(props)
         self.model = str(props.get("model", "directional"))
-        if self.model not in MODELS:
-            raise ScatterLabError(f"unknown BSSRDF model {self.model!r}; choose one of {', '.join(MODELS)}")
+        check_model(self.model)
         self.field = _field(props, self.model)
         self.medium = self.field.representative
         self.m_flags = mi.BSDFFlags.DeltaReflection | mi.BSDFFlags.FrontSide

@@ -43,8 +43,8 @@ def drjit_parameters(params: SimpleNamespace) -> SimpleNamespace:
 
     tables = getattr(params, "kernel_tables", ())  # arrays a kernel gathers from
 
-    def convert(value):
-        if any(value is getattr(params, name) for name in tables):
+    def convert(name, value):
+        if name in tables:
             return mi.Float(np.asarray(value, dtype=np.float32))
         if isinstance(value, np.ndarray) and value.shape == (3,):
             return mi.Color3f(*(float(v) for v in value))
@@ -52,7 +52,7 @@ def drjit_parameters(params: SimpleNamespace) -> SimpleNamespace:
             return float(value)
         return value
 
-    return SimpleNamespace(**{k: convert(v) for k, v in vars(params).items()})
+    return SimpleNamespace(**{k: convert(k, v) for k, v in vars(params).items()})
 
 
 class ModelEvaluator:
@@ -74,7 +74,7 @@ class ModelEvaluator:
             scatters = mi.Color3f(*(float(a > 0) for a in np.asarray(self.medium.reduced_albedo))) > 0
             self.constant = Profile(self._model, self.medium, params, scatters, self._ops)
         elif model in FIELD_PARAMETERS:  # prepared once for the whole field, read per lane
-            self._field_params = drjit_parameters(FIELD_PARAMETERS[model](self.field.span()))
+            self._field_params = drjit_parameters(FIELD_PARAMETERS[model](self.field.span))
 
     def at(self, si: Any, active: Any = True) -> Profile:
         """The profile for exit points ``si``: their medium (texel, wavelengths) with the model's parameters."""
