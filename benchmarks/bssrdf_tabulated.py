@@ -94,6 +94,19 @@ def interpolation(emit, walks: int, cache: Path) -> None:
               "reference_max_rel_error": float((error / mean).max()), "ratio": (model / mean).round(4).tolist()})
 
 
+def emitter(as_json: bool):
+    """A row printer: JSON lines on stdout, or rounded rows (without the per-annulus ratios) on stderr."""
+
+    def emit(row: dict) -> None:
+        if as_json:
+            print(json.dumps(row), flush=True)
+        else:
+            print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items() if k != "ratio"},
+                  file=sys.stderr)
+
+    return emit
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--walks", type=int, default=200_000, help="photons per table node")
@@ -102,13 +115,7 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
 
-    def emit(row):
-        if args.json:
-            print(json.dumps(row), flush=True)
-        else:
-            print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in row.items() if k != "ratio"},
-                  file=sys.stderr)
-
+    emit = emitter(args.json)
     if args.part in ("all", "estimators"):
         estimators(emit)
     if args.part in ("all", "accuracy"):

@@ -65,8 +65,8 @@ def furnace(mi) -> dict:
 
 def grey_scenes(mi, grey_merl_file: str) -> dict:
     """Grey materials lit by grey light, whose spectral and RGB renders must agree: a ``bssrdf`` sphere and a
-    ``merl`` sphere under ``sss_reference``, a scattering cube behind glass under ``volpath_mnee``, and a
-    ``bssrdf`` sphere with the tabulated model."""
+    ``merl`` sphere under ``sss_reference``, a scattering cube behind glass under ``volpath_mnee``, and
+    ``bssrdf`` spheres with the tabulated and the forward scattering dipole models."""
     T = mi.ScalarTransform4f
     sensor = lambda width, height, origin, target: {  # noqa: E731
         "type": "perspective", "fov": 35, "to_world": T().look_at(origin=origin, target=target, up=[0, 0, 1]),
@@ -103,9 +103,12 @@ def grey_scenes(mi, grey_merl_file: str) -> dict:
     # the tabulated model: per channel in RGB, per wavelength (its field path) in spectral
     tabulated = sss_scene({"type": "bssrdf", "sigma_s": 300.0, "sigma_a": 30.0, "g": 0.0, "eta": 1.3,
                            "model": "tabulated"})
+    # the forward dipole: it reads the viewing direction at the exit
+    forward = sss_scene({"type": "bssrdf", "sigma_s": 600.0, "sigma_a": 6.0, "g": 0.6, "eta": 1.3, "model": "forward"})
     return {"spheres": _passes(mi, spheres, [left, right], spp=8, seed=0),
             "cube": _passes(mi, cube, [block], spp=8, seed=0),
-            "tabulated": _passes(mi, tabulated, [left], spp=8, seed=0)}
+            "tabulated": _passes(mi, tabulated, [left], spp=8, seed=0),
+            "forward": _passes(mi, forward, [left], spp=8, seed=0)}
 
 
 def juice_glass(mi) -> dict:

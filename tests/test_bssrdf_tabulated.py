@@ -242,7 +242,7 @@ XML = """<scene version="3.0.0">
     <shape type="sphere">
         <float name="radius" value="0.02"/><point name="center" value="0, 0, 0.02"/>
         <bsdf type="bssrdf">
-            <string name="model" value="tabulated"/>
+            <string name="model" value="{model}"/>
             <rgb name="sigma_s" value="740, 880, 1010"/><rgb name="sigma_a" value="32, 170, 480"/>
             <float name="eta" value="1.3"/>
         </bsdf>
@@ -251,25 +251,30 @@ XML = """<scene version="3.0.0">
 </scene>"""
 
 
-def test_an_xml_scene_renders_the_tabulated_model_through_sss_reference():
-    """skin1 in an XML scene (``import scatterlab.mitsuba``): the front pixel's mean equals the quadrature of
-    the same integral with the numpy model (the renderer evaluates the table as numpy does)."""
+def assert_the_xml_pixel_is_the_quadrature(model: str, allowance: float) -> None:
+    """skin1 in the XML scene with ``model`` (``import scatterlab.mitsuba``): the front pixel's mean over 24
+    passes equals the quadrature of the same integral with the numpy model, within 4.5 standard errors plus
+    ``allowance`` (relative)."""
     import sys
 
     sys.path.insert(0, __import__("os").path.dirname(__file__))
-    from test_sss_reference import LIGHT, _quadrature, pass_images
+    from test_sss_reference import LIGHT, _mi, _quadrature, pass_images
 
-    import scatterlab.mitsuba  # noqa: F401 - registers the plugins, as a user would
-    from scatterlab.render.backend import mitsuba
+    mi = _mi()  # a variant first, as a user would set one
+    import scatterlab.mitsuba  # noqa: F401 - registers the plugins
 
-    mi = mitsuba()
-    scene = mi.load_string(XML.format(direction=", ".join(f"{v:.6f}" for v in LIGHT)))
+    scene = mi.load_string(XML.format(model=model, direction=", ".join(f"{v:.6f}" for v in LIGHT)))
     medium = Medium(np.array([740.0, 880.0, 1010.0]), np.array([32.0, 170.0, 480.0]), 0.0, 1.3)
-    expected = _quadrature(medium, "tabulated")
+    expected = _quadrature(medium, model)
     samples = pass_images(scene, passes=24, spp=256).mean(axis=(1, 2))
     mean, error = samples.mean(axis=0), samples.std(axis=0, ddof=1) / np.sqrt(len(samples))
     assert np.all(expected > 0)
-    assert np.all(np.abs(mean - expected) < 4.5 * error + 2e-3 * expected), (mean, error, expected)
+    assert np.all(np.abs(mean - expected) < 4.5 * error + allowance * expected), (mean, error, expected)
+
+
+def test_an_xml_scene_renders_the_tabulated_model_through_sss_reference():
+    """The renderer evaluates the table as numpy does (the allowance: float32 against float64)."""
+    assert_the_xml_pixel_is_the_quadrature("tabulated", 2e-3)
 
 
 def test_cli_tabulate_and_profile(cli, tmp_path):

@@ -65,10 +65,10 @@ def test_volpath_mnee_passes_a_white_furnace_in_both_variants(checks, variant):
 
 
 def test_grey_scenes_render_alike_in_rgb_and_spectral(checks):
-    """A flat spectrum is the same in every wavelength, so grey bssrdf (a dipole and the tabulated model), merl
-    and medium scenes must render the same colour in both variants (Mitsuba turns grey RGB into flat spectra)."""
+    """A flat spectrum is the same in every wavelength, so grey bssrdf (a dipole, the tabulated and the forward
+    model), merl and medium scenes must render the same colour in both variants (Mitsuba turns grey RGB into flat spectra)."""
     rgb, spectral = checks["llvm_ad_rgb"], checks["llvm_ad_spectral"]
-    for key in ("spheres", "cube", "tabulated"):
+    for key in ("spheres", "cube", "tabulated", "forward"):
         z = _z(rgb[key], spectral[key])
         assert np.all(z < Z_LIMIT), (key, np.round(z, 2), np.mean(rgb[key], axis=0), np.mean(spectral[key], axis=0))
 

@@ -66,7 +66,8 @@ def _pixel_scene(estimator: str, medium: Medium, model: str, **integrator):
 
 
 def _quadrature(medium: Medium, model: str, points: int = 1_000_000) -> np.ndarray:
-    """(1 − F(ωₒ)) ∫ S_d F_t(ωᵢ) E cos dA over the sphere by a Fibonacci lattice (numpy model)."""
+    """(1 − F(ωₒ)) ∫ S_d F_t(ωᵢ) E cos dA over the sphere by a Fibonacci lattice (numpy model; ωₒ = nₒ, the
+    orthographic camera's view of xₒ)."""
     k = np.arange(points) + 0.5
     polar, azimuth = np.arccos(1 - 2 * k / points), np.pi * (1 + 5**0.5) * k
     n = np.stack([np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar), np.cos(polar)], axis=1)
@@ -76,7 +77,7 @@ def _quadrature(medium: Medium, model: str, points: int = 1_000_000) -> np.ndarr
     irradiance = np.where(cos > 0, cos * (1 - fresnel_reflectance(cos, medium.eta)), 0.0)
     xo, no = centre + [0, -RADIUS, 0], np.array([0.0, -1.0, 0.0])
     s = MODELS[model](medium, centre + RADIUS * n, n, np.broadcast_to(wi, n.shape), np.broadcast_to(xo, n.shape),
-                      np.broadcast_to(no, n.shape))
+                      np.broadcast_to(no, n.shape), np.broadcast_to(no, n.shape))  # seen along the normal
     area = 4 * np.pi * RADIUS**2 / points
     return (s * irradiance[:, None]).sum(axis=0) * area * (1 - fresnel_reflectance(1.0, medium.eta))
 

@@ -1,4 +1,5 @@
-"""BSSRDF models (standard, better, directional dipole, photon beam diffusion, tabulated), Fresnel moments, a Monte Carlo reference.
+"""BSSRDF models (standard, better, directional dipole, photon beam diffusion, forward scattering dipole, tabulated),
+Fresnel moments, a Monte Carlo reference.
 
 >>> import numpy as np
 >>> from scatterlab.bssrdf import Medium, directional_dipole
@@ -14,6 +15,7 @@ from scatterlab.bssrdf.dipoles import (
     photon_beam_diffusion,
     standard_dipole,
 )
+from scatterlab.bssrdf.forward import forward_dipole
 from scatterlab.bssrdf.fresnel import (
     boundary_a,
     boundary_a_jensen,
@@ -40,6 +42,7 @@ __all__ = [
     "c_phi",
     "diffuse_fresnel_reflectance_jensen",
     "directional_dipole",
+    "forward_dipole",
     "fresnel_moment",
     "fresnel_reflectance",
     "fresnel_transmittance",

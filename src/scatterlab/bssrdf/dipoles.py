@@ -31,7 +31,7 @@ def _dipole_terms(ops, sigma_tr, depth, rho2):
     return depth * (1.0 + sigma_tr * d) * e / (d * d * d), e / d
 
 
-def standard_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUMPY, params: Any = None):
+def standard_dipole(m: Medium, xi, ni, wi, xo, no, wo=None, *, ops: SimpleNamespace = NUMPY, params: Any = None):
     """Jensen et al. 2001 (Eq. 4–6): S_d = R_d(r)/π with z_r = 1/σt′, z_v = z_r(1 + 4A/3).
 
     A = (1 + F_dr)/(1 − F_dr) with Jensen's F_dr polynomial; depends on r = ∣xₒ − xᵢ∣ only.
@@ -44,6 +44,8 @@ def standard_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUM
         Point of incidence (m), its outward normal and the direction towards the light, (..., 3).
     xo, no : array_like
         Point of emergence (m) and its outward normal, (..., 3).
+    wo : array_like, optional
+        Direction towards the viewer at xₒ: not used (the exit is F_t(ωₒ) times S_d).
     ops : SimpleNamespace, optional
         The array operations (numpy by default; the renderer passes Dr.Jit's).
     params : SimpleNamespace, optional
@@ -83,7 +85,7 @@ def better_dipole_parameters(m: Medium) -> SimpleNamespace:
                            norm=1.0 / (4.0 * c_phi(1.0 / m.eta)))
 
 
-def better_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUMPY, params: Any = None):
+def better_dipole(m: Medium, xi, ni, wi, xo, no, wo=None, *, ops: SimpleNamespace = NUMPY, params: Any = None):
     """d'Eon 2012 (thesis §2.2.6): point-source fluence and flux terms, Fresnel-moment boundary.
 
     S_d = α′/(4C_φ(1/η) 4π²) [C_φ(η)/D (e^{−σtr d_r}/d_r − e^{−σtr d_v}/d_v)
@@ -97,6 +99,8 @@ def better_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUMPY
         Point of incidence (m), its outward normal and the direction towards the light, (..., 3).
     xo, no : array_like
         Point of emergence (m) and its outward normal, (..., 3).
+    wo : array_like, optional
+        Direction towards the viewer at xₒ: not used (the exit is F_t(ωₒ) times S_d).
     ops : SimpleNamespace, optional
         The array operations (numpy by default; the renderer passes Dr.Jit's).
     params : SimpleNamespace, optional
@@ -137,6 +141,15 @@ def refract_into(ops, wi, ni, eta):
     return ops.scale(ni, cos_i / eta) - wi * (1.0 / eta) - ops.scale(ni, ops.sqrt(1.0 - sin2_t))
 
 
+def modified_tangent_normal(ops, ni, x):
+    """n* = x̂ × (nᵢ × x)/‖nᵢ × x‖, the normal of the plane through xᵢ and xₒ that contains xₒ − xᵢ and is
+    closest to nᵢ (Frisvad et al. 2014, §4); nᵢ itself when xₒ = xᵢ."""
+    n_cross_x = ops.cross(ni, x)
+    length = ops.sqrt(ops.dot(x, x) * ops.dot(n_cross_x, n_cross_x))
+    safe = length > 1e-30
+    return _select_vector(ops, safe, ops.scale(ops.cross(x, n_cross_x), 1.0 / ops.select(safe, length, 1.0)), ni)
+
+
 def _s_prime(ops, p, x_dot_w, x_dot_n, w_dot_n, r):
     """S′_d of the ray source (Frisvad et al. 2014, Eq. 11; thesis paper III appendix A)."""
     sr = p.sigma_tr * r
@@ -147,7 +160,7 @@ def _s_prime(ops, p, x_dot_w, x_dot_n, w_dot_n, r):
     return p.norm * ops.exp(-sr) / (r2 * r) * (fluence - flux)
 
 
-def directional_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUMPY, params: Any = None):
+def directional_dipole(m: Medium, xi, ni, wi, xo, no, wo=None, *, ops: SimpleNamespace = NUMPY, params: Any = None):
     """Frisvad, Hachisuka & Kjeldsen 2014 (thesis paper III, appendix A).
 
     Real ray source along ω₁₂ with modified distance d_r; virtual source at
@@ -161,6 +174,8 @@ def directional_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = 
         Point of incidence (m), its outward normal and the direction towards the light, (..., 3).
     xo, no : array_like
         Point of emergence (m) and its outward normal, (..., 3).
+    wo : array_like, optional
+        Direction towards the viewer at xₒ: not used (the exit is F_t(ωₒ) times S_d).
     ops : SimpleNamespace, optional
         The array operations (numpy by default; the renderer passes Dr.Jit's).
     params : SimpleNamespace, optional
@@ -182,12 +197,7 @@ def directional_dipole(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = 
     x = xo - xi
     r2 = ops.dot(x, x)
     x_dot_w = ops.dot(x, w12)
-    # modified tangent plane normal n* = x̂ × (n × x)/|n × x| (n itself when xo = xi)
-    n_cross_x = ops.cross(ni, x)
-    length = ops.sqrt(r2 * ops.dot(n_cross_x, n_cross_x))
-    safe = length > 1e-30
-    n_star_raw = ops.cross(x, n_cross_x)
-    n_star = _select_vector(ops, safe, ops.scale(n_star_raw, 1.0 / ops.select(safe, length, 1.0)), ni)
+    n_star = modified_tangent_normal(ops, ni, x)
 
     # real source: modified distance
     mu0 = -ops.dot(no, w12)
@@ -216,7 +226,7 @@ def photon_beam_diffusion_parameters(m: Medium) -> SimpleNamespace:
                            sigma_t_p=m.reduced_sigma_t, nodes=nodes, weights=weights)
 
 
-def photon_beam_diffusion(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUMPY, params: Any = None):
+def photon_beam_diffusion(m: Medium, xi, ni, wi, xo, no, wo=None, *, ops: SimpleNamespace = NUMPY, params: Any = None):
     """Photon beam diffusion (Habel et al. 2013), multiple scattering along the refracted beam.
 
     S_d = ∫₀^∞ σs′ e^{−σt′ t} [S_pt(xₒ; xᵢ + t ω₁₂) − S_pt(xₒ; mirror)] dt with the better dipole's
@@ -232,6 +242,8 @@ def photon_beam_diffusion(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace
         Point of incidence (m), its outward normal and the direction towards the light, (..., 3).
     xo, no : array_like
         Point of emergence (m) and its outward normal, (..., 3).
+    wo : array_like, optional
+        Direction towards the viewer at xₒ: not used (the exit is F_t(ωₒ) times S_d).
     ops : SimpleNamespace, optional
         The array operations (numpy by default; the renderer passes Dr.Jit's).
     params : SimpleNamespace, optional

@@ -1,6 +1,6 @@
 """The BSSRDF model registry: every model's function, label and parameter preparation, by name.
 
-A model is ``model(m, xi, ni, wi, xo, no, *, ops=NUMPY, params=None) -> S_d`` (see
+A model is ``model(m, xi, ni, wi, xo, no, wo=None, *, ops=NUMPY, params=None) -> S_d`` (see
 :mod:`scatterlab.bssrdf.dipoles`); its parameters are prepared once per medium by ``PARAMETERS[name](m)``
 and evaluated in a kernel as ``model(m, …, ops=drjit_ops(), params=drjit_parameters(PARAMETERS[name](m)))``.
 A new model is one module plus one line in each dictionary here.
@@ -22,6 +22,7 @@ from scatterlab.bssrdf.dipoles import (
     standard_dipole,
     standard_dipole_parameters,
 )
+from scatterlab.bssrdf.forward import forward_dipole, forward_dipole_kernel_parameters
 from scatterlab.bssrdf.fresnel import fresnel_transmittance
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.bssrdf.tabulated import tabulated_bssrdf, tabulated_lane_parameters, tabulated_parameters
@@ -32,6 +33,7 @@ MODELS: dict[str, Callable] = {
     "better": better_dipole,
     "directional": directional_dipole,
     "pbd": photon_beam_diffusion,
+    "forward": forward_dipole,
     "tabulated": tabulated_bssrdf,
 }
 
@@ -41,6 +43,7 @@ MODEL_LABELS: dict[str, str] = {
     "better": "better dipole",
     "directional": "directional dipole",
     "pbd": "photon beam diffusion",
+    "forward": "forward scattering dipole",
     "tabulated": "tabulated (simulated)",
 }
 
@@ -50,6 +53,7 @@ PARAMETERS: dict[str, Callable] = {
     "better": better_dipole_parameters,
     "directional": directional_dipole_parameters,
     "pbd": photon_beam_diffusion_parameters,
+    "forward": forward_dipole_kernel_parameters,
     "tabulated": tabulated_parameters,
 }
 
@@ -101,7 +105,7 @@ def bssrdf(model: str | Callable, m: Medium, xi, ni, wi, xo, no, wo) -> np.ndarr
     """
     if isinstance(model, str):
         model = MODELS[check_model(model)]
-    s_d = model(m, xi, ni, wi, xo, no)
+    s_d = model(m, xi, ni, wi, xo, no, np.asarray(wo, dtype=float))
     t_in = fresnel_transmittance(np.sum(np.asarray(wi) * np.asarray(ni), axis=-1), m.eta)
     t_out = fresnel_transmittance(np.sum(np.asarray(wo) * np.asarray(no), axis=-1), m.eta)
     factor = t_in * t_out

@@ -24,6 +24,24 @@ def _np_stack_channels(values, channels):
     return np.stack(values, axis=-1) if channels else values[0]
 
 
+def _np_tangents(n):
+    """Two unit tangents completing ``n`` to an orthonormal frame (Duff et al. 2017, branchless)."""
+    n = np.asarray(n, dtype=float)
+    x, y, z = n[..., 0], n[..., 1], n[..., 2]
+    sign = np.copysign(1.0, z)
+    a = -1.0 / (sign + z)
+    b = x * y * a
+    return (np.stack([1.0 + sign * x * x * a, sign * b, -sign * x], axis=-1),
+            np.stack([b, sign + y * y * a, -y], axis=-1))
+
+
+def _np_fold(count, body, total):
+    """``total = body(k, total)`` for k = 0 … count − 1 (Dr.Jit's twin is one symbolic loop)."""
+    for k in range(count):
+        total = body(k, total)
+    return total
+
+
 NUMPY = SimpleNamespace(
     name="numpy",
     exp=np.exp,
@@ -40,4 +58,6 @@ NUMPY = SimpleNamespace(
     cross=lambda a, b: np.cross(a, b),
     scale=lambda v, s: np.asarray(v) * np.asarray(s)[..., None],
     channel=lambda x, channels: np.asarray(x)[..., None] if channels else np.asarray(x),
+    tangents=_np_tangents,
+    fold=_np_fold,
 )

@@ -194,7 +194,7 @@ def _entries(ops, p, m):
     return out
 
 
-def tabulated_bssrdf(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NUMPY, params: Any = None):
+def tabulated_bssrdf(m: Medium, xi, ni, wi, xo, no, wo=None, *, ops: SimpleNamespace = NUMPY, params: Any = None):
     """The tabulated BSSRDF's S_d (module docstring), in m⁻² sr⁻¹, per channel.
 
     Parameters
@@ -205,6 +205,8 @@ def tabulated_bssrdf(m: Medium, xi, ni, wi, xo, no, *, ops: SimpleNamespace = NU
         Point of incidence (m), its outward normal and the direction towards the light, (..., 3).
     xo, no : array_like
         Point of emergence (m) and its outward normal, (..., 3).
+    wo : array_like, optional
+        Direction towards the viewer at xₒ: not used (the exit is F_t(ωₒ) times S_d).
     ops : SimpleNamespace, optional
         The array operations (numpy by default; the renderer passes Dr.Jit's).
     params : SimpleNamespace, optional

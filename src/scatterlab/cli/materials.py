@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 
+from scatterlab.bssrdf.models import MODELS
 from scatterlab.cli._arguments import integer, number
 
 CHANNELS = {"r": 0, "g": 1, "b": 2}
@@ -28,7 +29,7 @@ def register(groups: argparse._SubParsersAction) -> None:
     profile.add_argument("--material", required=True, help="a name from 'scatterlab materials list'")
     profile.add_argument("--channel", choices=tuple(CHANNELS), default="g", help="colour channel (default g)")
     profile.add_argument("--models", default="standard,better,directional,pbd",
-                         help="comma-separated: standard, better, directional, pbd (photon beam diffusion)")
+                         help=f"comma-separated, from: {', '.join(MODELS)} (default: the four diffusion models)")
     profile.add_argument("--incidence", type=number(0, 89), default=0.0, metavar="DEG", help="angle of incidence (0–89°)")
     profile.add_argument("--scale", type=number(0, 1e9, low_open=True), default=1.0, help="multiply the coefficients")
     profile.add_argument("--reference", action="store_true", help="also run the Monte Carlo reference")

@@ -51,7 +51,7 @@ class BSSRDFMaterial(mi.BSDF):
        - Relative index of refraction (default 1.3)
      * - model
        - |string|
-       - ``directional`` (default), ``better``, ``standard``, ``pbd`` or ``tabulated`` (:data:`scatterlab.bssrdf.models.MODELS`)
+       - ``directional`` (default), ``better``, ``standard``, ``pbd``, ``forward`` (it reads the viewing direction) or ``tabulated`` (:data:`scatterlab.bssrdf.models.MODELS`)
 
     Each "texture" is a float, an ``rgb``, a ``spectrum`` or any Mitsuba texture (``bitmap``…);
     the exit point's texel drives the profile. In spectral variants every value is evaluated at

@@ -35,7 +35,16 @@ def drjit_ops() -> SimpleNamespace:
         cross=dr.cross,
         scale=lambda v, s: v * s,
         channel=lambda x, channels: x,
+        tangents=mi.coordinate_system,
+        fold=_fold,
     )
+
+
+def _fold(count: int, body: Any, total: Any) -> Any:
+    """``total = body(k, total)`` for k = 0 … count − 1 as one symbolic loop (not ``count`` unrolled copies)."""
+    kind = type(total)  # arithmetic on a Spectrum gives its base array type; the loop state keeps one type
+    _, total = dr.while_loop((mi.UInt32(0), total), lambda k, t: k < count, lambda k, t: (k + 1, kind(body(k, t))))
+    return total
 
 
 def drjit_parameters(params: SimpleNamespace) -> SimpleNamespace:
@@ -47,9 +56,10 @@ def drjit_parameters(params: SimpleNamespace) -> SimpleNamespace:
         if name in tables:
             return mi.Float(np.asarray(value, dtype=np.float32))
         if isinstance(value, np.ndarray) and value.shape == (3,):
-            return mi.Color3f(*(float(v) for v in value))
-        if isinstance(value, np.ndarray) and value.ndim == 0:
-            return float(value)
+            colour = mi.Color3f(*(float(v) for v in value))
+            return colour > 0 if value.dtype == bool else colour  # a per-band mask stays a mask
+        if isinstance(value, (np.ndarray, np.generic)) and np.ndim(value) == 0:
+            return bool(value) if value.dtype == bool else float(value)
         return value
 
     return SimpleNamespace(**{k: convert(k, v) for k, v in vars(params).items()})
@@ -81,7 +91,8 @@ class ModelEvaluator:
         if self.constant is not None:
             return self.constant
         lanes = self.field.at(si, active)
-        params = self._field_params if self._name in FIELD_PARAMETERS else PARAMETERS[self._name](lanes)
+        params = (self._field_params if self._name in FIELD_PARAMETERS
+                  else drjit_parameters(PARAMETERS[self._name](lanes)))  # per lane; fixed tables as arrays
         return Profile(self._model, lanes, params, lanes.reduced_albedo > 0, self._ops)
 
 
@@ -92,7 +103,8 @@ class Profile:
         self._model, self._medium, self._params, self._scatters, self._ops = model, medium, params, scatters, ops
         self.eta = medium.eta
 
-    def __call__(self, xi: Any, ni: Any, wi: Any, xo: Any, no: Any) -> Any:
-        """S_d in m⁻² sr⁻¹ (no Fresnel factors; ωᵢ points away from the surface)."""
-        value = self._model(self._medium, xi, ni, wi, xo, no, ops=self._ops, params=self._params)
+    def __call__(self, xi: Any, ni: Any, wi: Any, xo: Any, no: Any, wo: Any = None) -> Any:
+        """S_d in m⁻² sr⁻¹ (no Fresnel factors; ωᵢ points away from the surface, ωₒ towards the viewer;
+        without ωₒ a model that depends on it gives its exit average)."""
+        value = self._model(self._medium, xi, ni, wi, xo, no, wo, ops=self._ops, params=self._params)
         return mi.Spectrum(dr.select(self._scatters, value, 0.0))

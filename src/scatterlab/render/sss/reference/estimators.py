@@ -71,7 +71,7 @@ class Estimator:
         """
         raise NotImplementedError
 
-    def _continuation(self, sampler: Any, profile: Profile, x: Any, n: Any, xo: Any, no: Any, density: Any,
+    def _continuation(self, sampler: Any, profile: Profile, x: Any, n: Any, xo: Any, no: Any, wo: Any, density: Any,
                       count: Any, wavelengths: Any, active: Any) -> tuple:
         """(interaction at xᵢ, ω, path weight, pdf(ω), valid) of a cosine-distributed continuation from xᵢ.
 
@@ -81,17 +81,17 @@ class Estimator:
         active = active & (density > 0)
         direction, pdf = cosine_direction(n, sampler.next_2d(active))
         transmittance = fresnel_transmittance(dr.dot(direction, n), self.eta)
-        weight = profile(x, n, direction, xo, no) * (transmittance * dr.pi * count / dr.select(active, density, 1.0))
+        weight = profile(x, n, direction, xo, no, wo) * (transmittance * dr.pi * count / dr.select(active, density, 1.0))
         valid = active & (pdf > 0) & dr.all(dr.isfinite(weight)) & dr.any(weight > 0)
         return surface_point(x, n, wavelengths), direction, dr.select(valid, weight, 0.0), pdf, valid
 
-    def _contribution(self, scene: Any, sampler: Any, profile: Profile, xi: Any, ni: Any, xo: Any, no: Any,
+    def _contribution(self, scene: Any, sampler: Any, profile: Profile, xi: Any, ni: Any, xo: Any, no: Any, wo: Any,
                       density: Any, wavelengths: Any, active: Any) -> Any:
         """S_d F_t L_i cos / (pdf(ωᵢ) pdf(xᵢ)) for one point of incidence of area density ``density``."""
         active = active & (density > 0)
         wi, irradiance = incident_light(scene, surface_point(xi, ni, wavelengths), self.eta, sampler.next_2d(active),
                                         active)
-        value = profile(xi, ni, wi, xo, no) * irradiance / dr.select(active, density, 1.0)
+        value = profile(xi, ni, wi, xo, no, wo) * irradiance / dr.select(active, density, 1.0)
         return dr.select(active & dr.all(dr.isfinite(value)), value, 0.0)
 
 
@@ -99,7 +99,7 @@ class CameraEstimator(Estimator):
     """Mertens et al. 2003: tangent-plane radius sampling, projected from the viewing point."""
 
     def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
-        xo, no = si.p, si.sh_frame.n
+        xo, no, wo = si.p, si.sh_frame.n, si.to_world(si.wi)
         profile = self.model.at(si, active)
         frame = mi.Frame3f(no)
         channel, u = pick_channel(sampler.next_1d(active))
@@ -114,8 +114,8 @@ class CameraEstimator(Estimator):
         jacobian = (dr.abs(dr.dot(ni, d)) * dr.squared_norm(on_plane - viewer)
                     / dr.maximum(dr.abs(dr.dot(no, d)) * dr.square(hit.t), 1e-30))
         density = self.radius.planar_density(r) * jacobian
-        return (self._contribution(scene, sampler, profile, hit.p, ni, xo, no, density, si.wavelengths, active),
-                self._continuation(sampler, profile, hit.p, ni, xo, no, density, 1.0, si.wavelengths, active))
+        return (self._contribution(scene, sampler, profile, hit.p, ni, xo, no, wo, density, si.wavelengths, active),
+                self._continuation(sampler, profile, hit.p, ni, xo, no, wo, density, 1.0, si.wavelengths, active))
 
 
 class ProbeEstimator(Estimator):
@@ -126,7 +126,7 @@ class ProbeEstimator(Estimator):
                  profile: Profile | None = None) -> Any:
         """As :meth:`Estimator.estimate`; ``light=False`` skips the light samples (continuation only), and a
         caller that has the exit point's ``profile`` already passes it."""
-        xo, no = si.p, si.sh_frame.n
+        xo, no, wo = si.p, si.sh_frame.n, si.to_world(si.wi)
         profile = self.model.at(si, active) if profile is None else profile
         frame = mi.Frame3f(no)
         u_axis = sampler.next_1d(active)
@@ -149,7 +149,8 @@ class ProbeEstimator(Estimator):
             hit = self.object_scene.ray_intersect(ray, searching)
             searching &= hit.is_valid()
             density = self._density(hit.p, hit.sh_frame.n, xo, frame)
-            total += self._light_at_hit(scene, sampler, profile, hit, xo, no, density, si.wavelengths, searching, light)
+            total += self._light_at_hit(scene, sampler, profile, hit, xo, no, wo, density, si.wavelengths, searching,
+                                        light)
             # one hit, uniform among those found (reservoir sampling), continues the path for all of them
             hits[searching] = hits + 1
             pick = searching & (sampler.next_1d(searching) * mi.Float(hits) < 1.0)
@@ -159,15 +160,16 @@ class ProbeEstimator(Estimator):
             # continue along the chord itself: spawn_ray's offset along the normal would bend the
             # chord off the sampled line and bias grazing chords (their two hits lie close together)
             ray.o = ray(hit.t + CHORD_STEP * self.extent)
-        continuation = self._continuation(sampler, profile, chosen_p, chosen_n, xo, no, chosen_density, mi.Float(hits),
+        continuation = self._continuation(sampler, profile, chosen_p, chosen_n, xo, no, wo, chosen_density, mi.Float(hits),
                                           si.wavelengths, mi.Bool(active) & (hits > 0))
         return total, continuation
 
-    def _light_at_hit(self, scene: Any, sampler: Any, profile: Profile, hit: Any, xo: Any, no: Any, density: Any,
-                      wavelengths: Any, active: Any, light: bool) -> Any:
+    def _light_at_hit(self, scene: Any, sampler: Any, profile: Profile, hit: Any, xo: Any, no: Any, wo: Any,
+                      density: Any, wavelengths: Any, active: Any, light: bool) -> Any:
         if not light:
             return mi.Spectrum(0.0)
-        return self._contribution(scene, sampler, profile, hit.p, hit.sh_frame.n, xo, no, density, wavelengths, active)
+        return self._contribution(scene, sampler, profile, hit.p, hit.sh_frame.n, xo, no, wo, density, wavelengths,
+                                  active)
 
     def _density(self, x: Any, n: Any, xo: Any, frame: Any) -> Any:
         """Σ_axes P(axis) (1/3)Σ_c p_c(r_axis)/(2π r_axis) |n·axis|: the hit's area density."""
@@ -213,7 +215,7 @@ class ThesisEstimator(ProbeEstimator):
 
     @dr.syntax
     def estimate(self, scene: Any, sampler: Any, si: Any, viewer: Any, active: Any) -> Any:
-        xo, no = si.p, si.sh_frame.n
+        xo, no, wo = si.p, si.sh_frame.n, si.to_world(si.wi)
         profile = self.model.at(si, active)
         total = mi.Spectrum(0.0)
         j = mi.UInt32(0)
@@ -224,7 +226,7 @@ class ThesisEstimator(ProbeEstimator):
             wi = dr.gather(mi.Vector3f, self._directions, j, active)
             flux = dr.gather(mi.Spectrum, self._flux, j, active)
             weight = self._inclusion_weight(sampler, xo, xi, active)
-            value = profile(xi, ni, wi, xo, no) * flux * weight
+            value = profile(xi, ni, wi, xo, no, wo) * flux * weight
             total += dr.select(weight > 0, value, 0.0)
             j += 1
         continuation = ProbeEstimator.estimate(self, scene, sampler, si, viewer, active, light=False, profile=profile)[1]
