@@ -78,7 +78,7 @@ def model_propagator(m: Medium, R, u0, uL, s: float) -> float:
     p = forward.forward_dipole_parameters(m)
     source = forward._Source(list(p.sigma_bar * np.asarray(R)), list(u0))
     q = np.float64(p.sigma_bar * s)
-    return float(forward._propagated(NUMPY, p, source, list(uL), q, np.asarray) * p.sigma_bar**3)
+    return float(forward.scaled_propagator(NUMPY, p, source, list(uL), q, np.asarray) * p.sigma_bar**3)
 
 
 def test_the_propagator_equals_the_papers_form():

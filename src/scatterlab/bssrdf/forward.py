@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from scatterlab.bssrdf.dipoles import modified_tangent_normal, refract_into
-from scatterlab.bssrdf.fresnel import boundary_a_jensen, fresnel_transmittance
+from scatterlab.bssrdf.fresnel import boundary_a_jensen, c_phi, fresnel_transmittance
 from scatterlab.bssrdf.medium import Medium
 from scatterlab.bssrdf.ops import NUMPY
 
@@ -78,20 +78,14 @@ def forward_dipole_parameters(m: Medium, path_nodes: int = PATH_NODES,
         path_count=int(path_nodes), path_nodes=(x + 1.0) / 2.0, path_weights=w / 2.0,
         kernel_tables=("path_nodes", "path_weights"),
         exit_cosines=[float(c) for c in mu], exit_weights=[float(c) for c in exit_weights],
-        exit_norm=1.0 / float(np.pi * (1.0 - _external_diffuse_reflectance(eta))),
+        # 1/∫F_t cos dωₒ = 1/(4π C_φ(1/η)), the same exit factor the profiles use (exact moment)
+        exit_norm=1.0 / (4.0 * np.pi * c_phi(1.0 / eta, method="integral")),
     )
 
 
 def forward_dipole_kernel_parameters(m: Medium) -> SimpleNamespace:
     """:func:`forward_dipole_parameters` with the render kernels' shorter quadratures."""
     return forward_dipole_parameters(m, KERNEL_PATH_NODES, KERNEL_EXIT_COSINE_NODES)
-
-
-def _external_diffuse_reflectance(eta: float) -> float:
-    """F_dr = 2∫₀¹ F_r(η, μ) μ dμ for light from outside, so that ∫F_t cos dωₒ = π(1 − F_dr)."""
-    y, v = np.polynomial.legendre.leggauss(256)
-    mu = (y + 1.0) / 2.0
-    return float(np.sum(v / 2.0 * 2.0 * mu * (1.0 - fresnel_transmittance(mu, eta))))
 
 
 def propagator_coefficients(ops: SimpleNamespace, q):
@@ -126,21 +120,33 @@ class _Source:
         self.rho, self.u0 = rho, u0
 
 
-def _propagated(ops, p, source: _Source, u_exit, q, ch):
-    """G̃ = G/σ̄³ for a fixed exit direction (components in xₒ's frame)."""
-    a, f, z, ratio = propagator_coefficients(ops, q)
+def _prefactor(ops, p, coefficients, q):
+    """(F̃/π)^{3/2} Z/(4π(1 − e^{−Z})) e^{−σa s}: G̃ = G/σ̄³ without the source's Gaussian and lobe."""
+    _, f, _, ratio = coefficients
+    return (f * (1.0 / np.pi)) ** 1.5 * ratio * (1.0 / (4.0 * np.pi)) * ops.exp(-p.absorption * q)
+
+
+def scaled_propagator(ops, p, source: _Source, u_exit, q, ch):
+    """G̃ = G/σ̄³ at q = σ̄s for one source and a fixed exit direction (the module docstring's G)."""
+    coefficients = propagator_coefficients(ops, q)
+    return _prefactor(ops, p, coefficients, q) * _propagated(ops, coefficients, source, u_exit, ch)
+
+
+def _propagated(ops, coefficients, source: _Source, u_exit, ch):
+    """G̃ / prefactor for a fixed exit direction (components in xₒ's frame): the Gaussian and the lobe."""
+    a, f, z, _ = coefficients
     distance2 = 0.0
     for rho, u0, ul in zip(source.rho, source.u0, u_exit):
         d = rho - a * ch(u0 + ul)
         distance2 = distance2 + d * d
     cosine = ch(source.u0[0] * u_exit[0] + source.u0[1] * u_exit[1] + source.u0[2] * u_exit[2])
-    exponent = -f * distance2 - 0.5 * z * (1.0 - cosine) - p.absorption * q
-    return (f * (1.0 / np.pi)) ** 1.5 * ratio * (1.0 / (4.0 * np.pi)) * ops.exp(ops.minimum(exponent, 0.0))
+    return ops.exp(ops.minimum(-f * distance2 - 0.5 * z * (1.0 - cosine), 0.0))
 
 
-def _exitance(ops, p, source: _Source, q, ch):
-    """∫ T(u_L)(u_L·nₒ) G̃ du_L over the inner hemisphere: azimuth by I₀, the cosine by Gauss–Legendre."""
-    a, f, z, ratio = propagator_coefficients(ops, q)
+def _exitance(ops, p, coefficients, source: _Source, ch):
+    """∫ T(u_L)(u_L·nₒ) G̃ du_L / prefactor over the inner hemisphere: azimuth by I₀, the cosine by
+    Gauss–Legendre."""
+    a, f, z, _ = coefficients
     ps = [rho - a * ch(u0) for rho, u0 in zip(source.rho, source.u0)]  # σ̄R − ãu₀ in (s, t, n)
     kappa_s = 2.0 * f * a * ps[0] + 0.5 * z * ch(source.u0[0])
     kappa_t = 2.0 * f * a * ps[1] + 0.5 * z * ch(source.u0[1])
@@ -154,7 +160,7 @@ def _exitance(ops, p, source: _Source, q, ch):
         exponent = (-f * (normal * normal + tangential2 + a * a * (sin * sin))
                     + 0.5 * z * (ch(source.u0[2]) * mu - 1.0) + x)
         total = total + weight * ops.exp(ops.minimum(exponent, 0.0)) * scaled_bessel_i0(ops, x)
-    return (f * (1.0 / np.pi)) ** 1.5 * ratio * (1.0 / (4.0 * np.pi)) * ops.exp(-p.absorption * q) * total
+    return total
 
 
 def scaled_bessel_i0(ops, x):
@@ -211,16 +217,19 @@ def forward_dipole(m: Medium, xi, ni, wi, xo, no, wo=None, *, ops: SimpleNamespa
     virtual = _Source([r - p.image_distance * ch(ops.dot(n_star, axis)) for r, axis in zip(rho, frame)],
                       [ops.dot(u0_image, axis) for axis in frame])
     if wo is None:
-        transport, scale = (lambda src, q: _exitance(ops, p, src, q, ch)), p.exit_norm
+        transport, scale = (lambda c, src: _exitance(ops, p, c, src, ch)), p.exit_norm
     else:
         u_exit = [-ops.dot(refract_into(ops, wo, no, p.eta), axis) for axis in frame]
-        transport, scale = (lambda src, q: _propagated(ops, p, src, u_exit, q, ch)), 1.0 / (p.eta * p.eta)
+        transport, scale = (lambda c, src: _propagated(ops, c, src, u_exit, ch)), 1.0 / (p.eta * p.eta)
     low, high = _path_range(ops, p, p.sigma_bar * ch(ops.sqrt(ops.dot(x, x))))
     span = high - low
 
     def step(k, total):
         q = ops.exp(low + span * ops.gather(p.path_nodes, k))
-        return total + (transport(real, q) - transport(virtual, q)) * (q * span * ops.gather(p.path_weights, k))
+        coefficients = propagator_coefficients(ops, q)  # once per path length, for both sources
+        difference = transport(coefficients, real) - transport(coefficients, virtual)
+        weight = _prefactor(ops, p, coefficients, q) * q * span * ops.gather(p.path_weights, k)
+        return total + difference * weight
 
     total = ops.fold(p.path_count, step, low * 0.0)
     return ops.select(p.scatters, ops.maximum(total * (p.sigma_bar * p.sigma_bar * scale), 0.0), 0.0)
