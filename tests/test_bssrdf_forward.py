@@ -16,7 +16,7 @@ from scatterlab.bssrdf import forward
 from scatterlab.bssrdf.dipoles import modified_tangent_normal, refract_into
 from scatterlab.bssrdf.fresnel import boundary_a_jensen, fresnel_transmittance
 from scatterlab.bssrdf.medium import Medium
-from scatterlab.bssrdf.models import MODELS, PARAMETERS, bssrdf
+from scatterlab.bssrdf.models import MODELS, bssrdf
 from scatterlab.bssrdf.ops import NUMPY
 
 Z = np.array([0.0, 0.0, 1.0])
@@ -207,26 +207,21 @@ def test_registered_and_with_fresnel_at_both_ends():
 
 @pytest.mark.slow
 def test_the_drjit_kernel_evaluates_the_same_formula():
-    from scatterlab.render.backend import mitsuba
-    from scatterlab.render.sss.model import drjit_ops, drjit_parameters
+    import os
+    import sys
 
-    mi = mitsuba()
+    sys.path.insert(0, os.path.dirname(__file__))
+    from test_bssrdf_models import kernel_and_numpy
+
     m = Medium(np.array([2190.0, 2620.0, 3000.0]), np.array([2.1, 4.1, 7.1]), np.array([0.3, 0.5, 0.8]), 1.5)
     rng = np.random.default_rng(0)
     n = 400
     xo = np.concatenate([rng.normal(size=(n, 2)) * 1e-3, np.zeros((n, 1))], axis=1)
     wi = np.array([direction(t, p) for t, p in zip(rng.uniform(0, 80, n), rng.uniform(0, 360, n))])
     wo = np.array([direction(t, p) for t, p in zip(rng.uniform(0, 80, n), rng.uniform(0, 360, n))])
-    z = np.broadcast_to(Z, (n, 3))
-    vec = lambda a: mi.Vector3f(*np.asarray(a, np.float32).T)  # noqa: E731
-    params = drjit_parameters(PARAMETERS["forward"](m))
     for exit_direction in (wo, None):
-        expected = forward.forward_dipole(m, np.zeros((n, 3)), z, wi, xo, z, exit_direction,
-                                          params=PARAMETERS["forward"](m))
-        got = forward.forward_dipole(m, vec(np.zeros((n, 3))), vec(z), vec(wi), vec(xo), vec(z),
-                                     None if exit_direction is None else vec(exit_direction), ops=drjit_ops(),
-                                     params=params)
-        assert np.allclose(np.asarray(got).T, expected, rtol=2e-4, atol=1e-5 * expected.max())
+        got, expected = kernel_and_numpy("forward", m, xo, wi, exit_direction)
+        assert np.allclose(got, expected, rtol=2e-4, atol=1e-5 * expected.max())
 
 
 def test_an_xml_scene_renders_the_forward_dipole_through_sss_reference():

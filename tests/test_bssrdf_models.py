@@ -184,25 +184,36 @@ def test_bad_media_are_rejected(kwargs):
         Medium(**kwargs)
 
 
-@pytest.mark.slow
-def test_drjit_kernels_evaluate_the_same_formulas():
-    from scatterlab.bssrdf.models import PARAMETERS
-    from scatterlab.render.sss.model import drjit_ops, drjit_parameters
+def random_exits(rng, n: int, spread_m: float, max_incidence_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` exit points around xᵢ = 0 on the plane z = 0 (Gaussian, ``spread_m``) and directions towards the
+    light up to ``max_incidence_deg``."""
+    xo = np.concatenate([rng.normal(size=(n, 2)) * spread_m, np.zeros((n, 1))], axis=1)
+    theta, phi = np.radians(rng.uniform(0, max_incidence_deg, n)), rng.uniform(0, 2 * np.pi, n)
+    return xo, np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=1)
+
+
+def kernel_and_numpy(name: str, m: Medium, xo, wi, wo=None) -> tuple[np.ndarray, np.ndarray]:
+    """Model ``name`` from xᵢ = 0 (normals +z) in a Dr.Jit kernel and in numpy, both with the parameters a
+    kernel uses (``PARAMETERS``): (kernel, numpy), (n, channels)."""
+    from scatterlab.bssrdf.models import MODELS, PARAMETERS
     from scatterlab.render.backend import mitsuba
+    from scatterlab.render.sss.model import drjit_ops, drjit_parameters
 
     mi = mitsuba()
-    m = Medium(np.array([2190.0, 2620.0, 3000.0]), np.array([2.1, 4.1, 7.1]), 0.0, 1.5)
-    rng = np.random.default_rng(0)
-    n = 500
-    xo = np.concatenate([rng.normal(size=(n, 2)) * 1e-3, np.zeros((n, 1))], axis=1)
-    theta, phi = np.radians(rng.uniform(0, 80, n)), rng.uniform(0, 2 * np.pi, n)
-    wi = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=1)
-    z = np.broadcast_to(Z, (n, 3))
+    n = len(xo)
+    z, origin = np.broadcast_to(Z, (n, 3)), np.zeros((n, 3))
+    params = PARAMETERS[name](m)
     vec = lambda a: mi.Vector3f(*np.asarray(a, np.float32).T)  # noqa: E731
-    for name in ANALYTIC:  # the tabulated model: tests/test_bssrdf_tabulated.py
-        model = MODELS[name]
-        expected = model(m, np.zeros((n, 3)), z, wi, xo, z)
-        got = model(m, vec(np.zeros((n, 3))), vec(z), vec(wi), vec(xo), vec(z), ops=drjit_ops(),
-                    params=drjit_parameters(PARAMETERS[name](m)))
-        got = np.asarray(got).T
+    expected = MODELS[name](m, origin, z, wi, xo, z, wo, params=params)
+    got = MODELS[name](m, vec(origin), vec(z), vec(wi), vec(xo), vec(z), None if wo is None else vec(wo),
+                       ops=drjit_ops(), params=drjit_parameters(params))
+    return np.asarray(got).T, expected
+
+
+@pytest.mark.slow
+def test_drjit_kernels_evaluate_the_same_formulas():
+    m = Medium(np.array([2190.0, 2620.0, 3000.0]), np.array([2.1, 4.1, 7.1]), 0.0, 1.5)
+    xo, wi = random_exits(np.random.default_rng(0), 500, 1e-3, 80)
+    for name in ANALYTIC:  # the tabulated and forward models: their own test files
+        got, expected = kernel_and_numpy(name, m, xo, wi)
         assert np.allclose(got, expected, rtol=2e-5, atol=1e-5 * expected.max()), name

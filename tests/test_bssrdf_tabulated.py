@@ -8,7 +8,7 @@ import pytest
 from scatterlab.bssrdf import Medium, tables
 from scatterlab.bssrdf.empirical import walk
 from scatterlab.bssrdf.fresnel import fresnel_transmittance
-from scatterlab.bssrdf.models import MODELS, PARAMETERS
+from scatterlab.bssrdf.models import MODELS
 from scatterlab.bssrdf.reference import simulate
 from scatterlab.bssrdf.reflectance import total_diffuse_reflectance
 from scatterlab.bssrdf.tabulated import needed_nodes, tabulated_parameters
@@ -212,23 +212,15 @@ def test_tabulated_refuses_media_outside_its_table():
 
 
 def test_tabulated_kernel_evaluates_the_numpy_model():
-    from scatterlab.render.backend import mitsuba
-    from scatterlab.render.sss.model import drjit_ops, drjit_parameters
+    import sys
 
-    mi = mitsuba()
+    sys.path.insert(0, __import__("os").path.dirname(__file__))
+    from test_bssrdf_models import kernel_and_numpy, random_exits
+
     m = Medium(np.array([900.0, 800.0, 700.0]), np.array([60.0, 150.0, 300.0]), 0.0, 1.3)
-    rng = np.random.default_rng(0)
-    n = 400
-    xo = np.concatenate([rng.normal(size=(n, 2)) * 2e-3, np.zeros((n, 1))], axis=1)
-    theta, phi = np.radians(rng.uniform(0, 85, n)), rng.uniform(0, 2 * np.pi, n)
-    wi = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=1)
-    z = np.broadcast_to(Z, (n, 3))
-    params = PARAMETERS["tabulated"](m)
-    expected = MODELS["tabulated"](m, np.zeros((n, 3)), z, wi, xo, z, params=params)
-    vec = lambda a: mi.Vector3f(*np.asarray(a, np.float32).T)  # noqa: E731
-    got = MODELS["tabulated"](m, vec(np.zeros((n, 3))), vec(z), vec(wi), vec(xo), vec(z), ops=drjit_ops(),
-                              params=drjit_parameters(params))
-    assert np.allclose(np.asarray(got).T, expected, rtol=1e-4, atol=1e-6 * expected.max())
+    xo, wi = random_exits(np.random.default_rng(0), 400, 2e-3, 85)
+    got, expected = kernel_and_numpy("tabulated", m, xo, wi)
+    assert np.allclose(got, expected, rtol=1e-4, atol=1e-6 * expected.max())
 
 
 XML = """<scene version="3.0.0">
