@@ -220,6 +220,9 @@ def test_heterogeneous_media_are_refused_clearly(mi):
 def test_bad_integrator_parameters_are_refused(mi):
     with pytest.raises(Exception, match="max_interfaces"):
         mi.load_dict({"type": "volpath_mnee", "max_interfaces": -1})
+    for weight in (0.0, 1.5):
+        with pytest.raises(Exception, match="rr_weight"):
+            mi.load_dict({"type": "volpath_mnee", "rr_weight": weight})
     with pytest.raises(ScatterLabError):
         load_scene(LiquidGlassScene(), width=8, height=6, integrator="no_such_integrator")
 

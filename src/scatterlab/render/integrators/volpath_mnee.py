@@ -74,6 +74,13 @@ def _channel(spectrum: Any, index: Any) -> Any:
 NEE_CONTRIBUTION_THRESHOLD = 1.0  # default of the integrator's ``nee_threshold``
 DEPTH_THRESHOLD = 0.1
 
+#: Default ``rr_weight``: roulette plays only on paths whose weight has fallen below it (a weight window's
+#: lower bound), with survival weight / rr_weight. At 1 (pbrt's and Mitsuba's rule) a juice path plays
+#: at nearly every vertex once absorption has taken a per cent, and dies at the absorption rate: 0.5
+#: keeps it, with the weight it has, until it has lost half — juice 1.26× more efficient, milk unchanged
+#: (``docs/notes/dense-media.md``).
+RR_WEIGHT = 0.5
+
 
 def _phase_probability(phase_ctx: Any, medium: Any, ref: Any, wi: Any, at_medium_vertex: Any, target: Any,
                        active: Any, threshold: float) -> Any:
@@ -145,6 +152,9 @@ class VolpathMNEE(mi.SamplingIntegrator):
      * - rr_depth
        - |int|
        - Depth at which Russian roulette starts (default 5)
+     * - rr_weight
+       - |float|
+       - Roulette plays only below this weight, surviving with weight/rr_weight, in (0, 1] (default 0.5)
      * - rr_cap_depth
        - |int|
        - Segments after which roulette survives with ≤ 0.95, so that every path ends, unbiased (default 65536, :mod:`~scatterlab.render.integrators.roulette`)
@@ -171,11 +181,12 @@ class VolpathMNEE(mi.SamplingIntegrator):
         self.max_interfaces = int(props.get("max_interfaces", 4))
         self.newton_iterations = int(props.get("newton_iterations", 5))
         self.threshold = float(props.get("nee_threshold", NEE_CONTRIBUTION_THRESHOLD))
+        self.rr_weight = float(props.get("rr_weight", RR_WEIGHT))
         self.nee = bool(props.get("nee", True))
         if (not 0 <= self.max_interfaces <= 16
-                or self.newton_iterations < 0 or not self.threshold > 0):
-            raise ScatterLabError("volpath_mnee: max_interfaces must be in [0, 16], newton_iterations ≥ 0 and "
-                                  "nee_threshold > 0")
+                or self.newton_iterations < 0 or not self.threshold > 0 or not 0 < self.rr_weight <= 1):
+            raise ScatterLabError("volpath_mnee: max_interfaces must be in [0, 16], newton_iterations ≥ 0, "
+                                  "nee_threshold > 0 and rr_weight in (0, 1]")
         self._checked: set[int] = set()
 
     def _check_scene(self, scene: Any) -> None:
@@ -198,59 +209,90 @@ class VolpathMNEE(mi.SamplingIntegrator):
         area_hit = emitting & si.is_valid()
         p_area = _area_density(scene, x0, si, area_hit & chain)
         check = area_hit & chain & (p_area > 0)
-        depth = straight_depth(scene, x0, si.p, check)
-        attempted = (_phase_probability(phase_ctx, medium0, x0, x0_wi, x0_in_medium, si.p, check, self.threshold)
-                     * _depth_probability(medium0, x0, depth, check))
-        seed, _ = seed_direction(scene, x0, si.p, si.n, self.max_interfaces, check)
-        verify = solve_chain(scene, x0, seed, si.p, si.n, emitter, medium0, mi.Bool(True), mi.Float(dr.inf),
-                             self.max_interfaces, self.newton_iterations, check)
-        same = check & verify.found & (dr.dot(verify.direction, w0) > 1.0 - SAME_DIRECTION)
-        p_nee = dr.select(same, attempted * p_area * landing_jacobian(dPa, dPb, si.n), 0.0)
+        p_nee = self._chain_density(scene, phase_ctx, si, emitter, check, x0, x0_wi, x0_in_medium, w0, medium0,
+                                    p_area, dPa, dPb)
         environment_hit = emitting & ~si.is_valid() & chain & ~bent
         ds_env = mi.DirectionSample3f(scene, si, x0)
         p_nee[environment_hit] = scene.pdf_emitter_direction(x0, ds_env, environment_hit)
         weight = dr.select(chain, p_path / (p_path + p_nee), 1.0)
         return dr.select(dr.isfinite(weight), weight, 0.0)
 
+    @dr.syntax
+    def _chain_density(self, scene: Any, phase_ctx: Any, si: Any, emitter: Any, check: Any, x0: Any, x0_wi: Any,
+                       x0_in_medium: Any, w0: Any, medium0: Any, p_area: Any, dPa: Any, dPb: Any) -> Any:
+        """p_nee of the emitter point ``si`` reached from x₀ through a chain: the chain is solved again, and
+        counts only if NEE would have found this one. In a symbolic conditional, which packets without such a
+        lane (a few per cent of the lanes reach a light through a chain) skip."""
+        p_nee = mi.Float(0.0)
+        if check:
+            depth = straight_depth(scene, x0, si.p, check)
+            attempted = (_phase_probability(phase_ctx, medium0, x0, x0_wi, x0_in_medium, si.p, check,
+                                            self.threshold) * _depth_probability(medium0, x0, depth, check))
+            seed, _ = seed_direction(scene, x0, si.p, si.n, self.max_interfaces, check)
+            verify = solve_chain(scene, x0, seed, si.p, si.n, emitter, medium0, mi.Bool(True), mi.Float(dr.inf),
+                                 self.max_interfaces, self.newton_iterations, check)
+            same = check & verify.found & (dr.dot(verify.direction, w0) > 1.0 - SAME_DIRECTION)
+            p_nee = dr.select(same, attempted * p_area * landing_jacobian(dPa, dPb, si.n), 0.0)
+        return p_nee
+
     def _next_event(self, scene: Any, sampler: Any, ctx: Any, phase_ctx: Any, mei: Any, si: Any, bsdf: Any,
                     scatter: Any, rough: Any, medium: Any, vertex: Any) -> tuple[Any, Any]:
         """(contribution / throughput, connected) of chain NEE from a medium or rough surface vertex; nothing
-        without NEE."""
+        without NEE. Its random numbers are drawn here, outside the conditionals of :meth:`_connect`."""
         if not self.nee:
             return mi.Spectrum(0.0), mi.Bool(False)
-        ref = dr.zeros(mi.Interaction3f)
-        ref[scatter] = mei
-        ref[rough] = si
-        ds, emitter_weight = scene.sample_emitter_direction(ref, sampler.next_2d(vertex), False, vertex)
-        vertex = vertex & (ds.pdf > 0)  # a new mask: the caller's stays as it was
-        to_surface = mi.has_flag(ds.emitter.flags(), mi.EmitterFlags.Surface) & ~ds.delta
-        vertex_medium = mi.MediumPtr(medium)
-        vertex_medium[rough & si.is_medium_transition()] = si.target_medium(ds.d)
-        phase_stage = dr.select(to_surface, _phase_probability(phase_ctx, vertex_medium, ref, mei.wi, scatter, ds.p,
-                                                               vertex, self.threshold), 1.0)
-        vertex = vertex & (sampler.next_1d(vertex) < phase_stage)
-        # the depth stage before the seed: one straight ray decides, and only survivors trace the reverse chain
-        depth = straight_depth(scene, ref, ds.p, vertex & to_surface)
-        depth_stage = dr.select(to_surface, _depth_probability(vertex_medium, ref, depth, vertex), 1.0)
-        vertex = vertex & (sampler.next_1d(vertex) < depth_stage)
-        seed, _ = seed_direction(scene, ref, ds.p, ds.n, self.max_interfaces, vertex & to_surface)
-        attempted = phase_stage * depth_stage
-        solution = solve_chain(scene, ref, dr.select(to_surface, seed, ds.d), ds.p, ds.n, ds.emitter, vertex_medium,
-                               to_surface, ds.dist * (1 - 1e-4), self.max_interfaces, self.newton_iterations, vertex)
-        omega, lands = solution.direction, solution.chain
-        phase_value, phase_pdf = mei.medium.phase_function().eval_pdf(phase_ctx, mei, omega, vertex & scatter)
-        bsdf_value, bsdf_pdf = bsdf.eval_pdf(ctx, si, si.to_local(omega), vertex & rough)
-        f = dr.select(scatter, mi.Spectrum(phase_value), bsdf_value)
-        p_sampled = dr.select(scatter, phase_pdf, bsdf_pdf) * lands.sampling
-        same_side = scatter | (dr.dot(omega, si.n) * dr.dot(ds.d, si.n) > 0)
-        connected = vertex & solution.found & same_side
-        p_light = _area_density(scene, ref, lands.end, connected & to_surface) * landing_jacobian(
-            lands.dPa, lands.dPb, lands.end.n)
-        surface_light = lands.end.emitter(scene).eval(lands.end, connected & to_surface)
-        through_chain = f * lands.transmittance * surface_light / (attempted * p_light + p_sampled)
-        direct = f * lands.transmittance * emitter_weight * dr.select(ds.delta, 1.0, ds.pdf / (ds.pdf + p_sampled))
-        contribution = dr.select(to_surface, through_chain, direct)
-        return dr.select(dr.all(dr.isfinite(contribution)), contribution, 0.0), connected
+        u_light, u_phase, u_depth = sampler.next_2d(vertex), sampler.next_1d(vertex), sampler.next_1d(vertex)
+        return self._connect(scene, ctx, phase_ctx, mei, si, bsdf, scatter, rough, medium, vertex,
+                             u_light, u_phase, u_depth)
+
+    @dr.syntax
+    def _connect(self, scene: Any, ctx: Any, phase_ctx: Any, mei: Any, si: Any, bsdf: Any, scatter: Any,
+                 rough: Any, medium: Any, vertex: Any, u_light: Any, u_phase: Any, u_depth: Any) -> tuple[Any, Any]:
+        """Chain NEE in two symbolic conditionals: the emitter sample and the two roulette stages run only in
+        packets holding a vertex, the seed and Newton's solve only in packets where an attempt survived.
+        Dr.Jit's LLVM backend skips a conditional's body in a packet with no active lane, where masked code
+        runs in every packet: whole milk 1.14× faster a sample (its deep vertices rarely attempt), the juice
+        unchanged (a third of its vertices attempt, so nearly every packet has one)."""
+        contribution, connected = mi.Spectrum(0.0), mi.Bool(False)
+        if vertex:
+            ref = dr.zeros(mi.Interaction3f)
+            ref[scatter] = mei
+            ref[rough] = si
+            ds, emitter_weight = scene.sample_emitter_direction(ref, u_light, False, vertex)
+            attempt = vertex & (ds.pdf > 0)
+            to_surface = mi.has_flag(ds.emitter.flags(), mi.EmitterFlags.Surface) & ~ds.delta
+            vertex_medium = mi.MediumPtr(medium)
+            vertex_medium[rough & si.is_medium_transition()] = si.target_medium(ds.d)
+            phase_stage = dr.select(to_surface, _phase_probability(phase_ctx, vertex_medium, ref, mei.wi, scatter,
+                                                                   ds.p, attempt, self.threshold), 1.0)
+            attempt &= u_phase < phase_stage
+            # the depth stage before the seed: one straight ray decides, and only survivors trace the reverse chain
+            depth = straight_depth(scene, ref, ds.p, attempt & to_surface)
+            depth_stage = dr.select(to_surface, _depth_probability(vertex_medium, ref, depth, attempt), 1.0)
+            attempt &= u_depth < depth_stage
+            if attempt:
+                seed, _ = seed_direction(scene, ref, ds.p, ds.n, self.max_interfaces, attempt & to_surface)
+                attempted = phase_stage * depth_stage
+                solution = solve_chain(scene, ref, dr.select(to_surface, seed, ds.d), ds.p, ds.n, ds.emitter,
+                                       vertex_medium, to_surface, ds.dist * (1 - 1e-4), self.max_interfaces,
+                                       self.newton_iterations, attempt)
+                omega, lands = solution.direction, solution.chain
+                phase_value, phase_pdf = mei.medium.phase_function().eval_pdf(phase_ctx, mei, omega,
+                                                                              attempt & scatter)
+                bsdf_value, bsdf_pdf = bsdf.eval_pdf(ctx, si, si.to_local(omega), attempt & rough)
+                f = dr.select(scatter, mi.Spectrum(phase_value), bsdf_value)
+                p_sampled = dr.select(scatter, phase_pdf, bsdf_pdf) * lands.sampling
+                same_side = scatter | (dr.dot(omega, si.n) * dr.dot(ds.d, si.n) > 0)
+                connected = attempt & solution.found & same_side
+                p_light = _area_density(scene, ref, lands.end, connected & to_surface) * landing_jacobian(
+                    lands.dPa, lands.dPb, lands.end.n)
+                surface_light = lands.end.emitter(scene).eval(lands.end, connected & to_surface)
+                through_chain = f * lands.transmittance * surface_light / (attempted * p_light + p_sampled)
+                direct = f * lands.transmittance * emitter_weight * dr.select(ds.delta, 1.0,
+                                                                              ds.pdf / (ds.pdf + p_sampled))
+                value = dr.select(to_surface, through_chain, direct)
+                contribution = dr.select(connected & dr.all(dr.isfinite(value)), value, 0.0)
+        return contribution, connected
 
     @dr.syntax
     def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> tuple:
@@ -362,19 +404,19 @@ class VolpathMNEE(mi.SamplingIntegrator):
             beta = hero / dr.mean(ratios)
             active &= (scatter | surface) & (depth < self.max_depth) & dr.any(beta != 0.0) & dr.all(dr.isfinite(beta))
             # Roulette on the largest weight the path can still reach, max_c hero_c / ratio_c (≥ beta/3),
-            # and never on a path that can still reach ≥ 1: the MIS denominator mean(ratios) may
+            # and never on a path that can still reach ≥ rr_weight: the MIS denominator mean(ratios) may
             # shrink later, and a capped survival probability (Mitsuba's 0.95) multiplies the weight
             # of a long walk by 1/0.95 per vertex — 10³ after the ~150 vertices of a dense juice.
             # Past rr_cap_depth segments survival is capped at 0.95 (roulette.py): a lossless trap ends.
             potential = dr.max(dr.select(ratios > 0, hero / ratios, 0.0))
             segments += 1
-            active, boost = play(sampler, survival(potential * dr.square(eta_product), depth, segments,
-                                                   self.rr_depth, self.cap_depth), active)
+            active, boost = play(sampler, survival(potential * dr.square(eta_product) / self.rr_weight, depth,
+                                                   segments, self.rr_depth, self.cap_depth), active)
             hero *= boost
 
         return L, mi.Bool(True), []
 
     def to_string(self) -> str:
-        return (f"VolpathMNEE[max_depth={self.max_depth}, rr_cap_depth={self.cap_depth}, "
+        return (f"VolpathMNEE[max_depth={self.max_depth}, rr_weight={self.rr_weight}, rr_cap_depth={self.cap_depth}, "
                 f"max_interfaces={self.max_interfaces}, newton_iterations={self.newton_iterations}, "
                 f"nee_threshold={self.threshold}, nee={self.nee}]")
