@@ -76,10 +76,11 @@ DEPTH_THRESHOLD = 0.1
 
 #: Default ``rr_weight``: roulette plays only on paths whose weight has fallen below it (a weight window's
 #: lower bound), with survival weight / rr_weight. At 1 (pbrt's and Mitsuba's rule) a juice path plays
-#: at nearly every vertex once absorption has taken a per cent, and dies at the absorption rate: 0.5
-#: keeps it, with the weight it has, until it has lost half — juice 1.26× more efficient, milk unchanged
-#: (``docs/notes/dense-media.md``).
-RR_WEIGHT = 0.5
+#: at nearly every vertex once absorption has taken a per cent, and dies at the absorption rate; 0.5
+#: keeps it until it has lost half its weight: the juice 1.3× more efficient, milk unchanged, but every
+#: fixed-spp render ~20 % slower — the test suite went from 875 s to 1 048 s, past its 15 minutes — so
+#: the default stays 1 (``docs/notes/dense-media.md``).
+RR_WEIGHT = 1.0
 
 
 def _phase_probability(phase_ctx: Any, medium: Any, ref: Any, wi: Any, at_medium_vertex: Any, target: Any,
@@ -154,7 +155,7 @@ class VolpathMNEE(mi.SamplingIntegrator):
        - Depth at which Russian roulette starts (default 5)
      * - rr_weight
        - |float|
-       - Roulette plays only below this weight, surviving with weight/rr_weight, in (0, 1] (default 0.5)
+       - Roulette plays only below this weight, surviving with weight/rr_weight, in (0, 1] (default 1; 0.5: the juice 1.3× more efficient)
      * - rr_cap_depth
        - |int|
        - Segments after which roulette survives with ≤ 0.95, so that every path ends, unbiased (default 65536, :mod:`~scatterlab.render.integrators.roulette`)
