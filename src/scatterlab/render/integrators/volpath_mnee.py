@@ -239,34 +239,38 @@ class VolpathMNEE(mi.SamplingIntegrator):
     def _next_event(self, scene: Any, sampler: Any, ctx: Any, phase_ctx: Any, mei: Any, si: Any, bsdf: Any,
                     scatter: Any, rough: Any, medium: Any, vertex: Any) -> tuple[Any, Any]:
         """(contribution / throughput, connected) of chain NEE from a medium or rough surface vertex; nothing
-        without NEE. Its random numbers are drawn here, outside the conditionals of :meth:`_connect`."""
+        without NEE. The emitter sample and the phase stage run here, masked; their random numbers are drawn
+        with the masks of cb837df (before the conditionals), so that a seed gives the same image with and
+        without them (``rr_weight`` 1): the conditionals of :meth:`_connect` change the speed, not the
+        estimate."""
         if not self.nee:
             return mi.Spectrum(0.0), mi.Bool(False)
-        u_light, u_phase, u_depth = sampler.next_2d(vertex), sampler.next_1d(vertex), sampler.next_1d(vertex)
-        return self._connect(scene, ctx, phase_ctx, mei, si, bsdf, scatter, rough, medium, vertex,
-                             u_light, u_phase, u_depth)
+        ref = dr.zeros(mi.Interaction3f)
+        ref[scatter] = mei
+        ref[rough] = si
+        ds, emitter_weight = scene.sample_emitter_direction(ref, sampler.next_2d(vertex), False, vertex)
+        attempt = vertex & (ds.pdf > 0)  # a new mask: the caller's stays as it was
+        to_surface = mi.has_flag(ds.emitter.flags(), mi.EmitterFlags.Surface) & ~ds.delta
+        vertex_medium = mi.MediumPtr(medium)
+        vertex_medium[rough & si.is_medium_transition()] = si.target_medium(ds.d)
+        phase_stage = dr.select(to_surface, _phase_probability(phase_ctx, vertex_medium, ref, mei.wi, scatter, ds.p,
+                                                               attempt, self.threshold), 1.0)
+        attempt = attempt & (sampler.next_1d(attempt) < phase_stage)
+        u_depth = sampler.next_1d(attempt)
+        return self._connect(scene, ctx, phase_ctx, mei, si, bsdf, scatter, rough, ref, ds, emitter_weight,
+                             to_surface, vertex_medium, phase_stage, attempt, u_depth)
 
     @dr.syntax
     def _connect(self, scene: Any, ctx: Any, phase_ctx: Any, mei: Any, si: Any, bsdf: Any, scatter: Any,
-                 rough: Any, medium: Any, vertex: Any, u_light: Any, u_phase: Any, u_depth: Any) -> tuple[Any, Any]:
-        """Chain NEE in two symbolic conditionals: the emitter sample and the two roulette stages run only in
-        packets holding a vertex, the seed and Newton's solve only in packets where an attempt survived.
+                 rough: Any, ref: Any, ds: Any, emitter_weight: Any, to_surface: Any, vertex_medium: Any,
+                 phase_stage: Any, attempt: Any, u_depth: Any) -> tuple[Any, Any]:
+        """Chain NEE past the phase stage in two symbolic conditionals: the depth stage's straight ray only in
+        packets holding an attempt, the seed and Newton's solve only in packets where one survived it.
         Dr.Jit's LLVM backend skips a conditional's body in a packet with no active lane, where masked code
         runs in every packet: whole milk 1.14× faster a sample (its deep vertices rarely attempt), the juice
         unchanged (a third of its vertices attempt, so nearly every packet has one)."""
         contribution, connected = mi.Spectrum(0.0), mi.Bool(False)
-        if vertex:
-            ref = dr.zeros(mi.Interaction3f)
-            ref[scatter] = mei
-            ref[rough] = si
-            ds, emitter_weight = scene.sample_emitter_direction(ref, u_light, False, vertex)
-            attempt = vertex & (ds.pdf > 0)
-            to_surface = mi.has_flag(ds.emitter.flags(), mi.EmitterFlags.Surface) & ~ds.delta
-            vertex_medium = mi.MediumPtr(medium)
-            vertex_medium[rough & si.is_medium_transition()] = si.target_medium(ds.d)
-            phase_stage = dr.select(to_surface, _phase_probability(phase_ctx, vertex_medium, ref, mei.wi, scatter,
-                                                                   ds.p, attempt, self.threshold), 1.0)
-            attempt &= u_phase < phase_stage
+        if attempt:
             # the depth stage before the seed: one straight ray decides, and only survivors trace the reverse chain
             depth = straight_depth(scene, ref, ds.p, attempt & to_surface)
             depth_stage = dr.select(to_surface, _depth_probability(vertex_medium, ref, depth, attempt), 1.0)
