@@ -3,9 +3,12 @@
 A "photograph" is rendered at parameters drawn at random (fixed generator seed), with 4×
 the fit's samples, another seed, a 1.25× exposure and sensor noise. The refined concentration's
 error over ten photographs is 6.1 % rms at 128 spp since the coarse-to-fine scan (10.5 % before:
-benchmarks/fit_coverage.py, benchmarks/RESULTS.md), so the issue's 15 % is ≈ 2.5σ at the test's
-128 spp. A glass channel's refined absorption spreads by ≈ 2.5 % at 64 spp (docs/fit.md), ≈ 3.6 %
-at the test's 32, so 15 % is ≈ 4σ. The interval's coverage is measured by
+benchmarks/fit_coverage.py, benchmarks/RESULTS.md) in 1-D fits, so the issue's 15 % is ≈ 2.5σ there. The
+2-D fit of the first test spreads more at its truth (0.64 g/l, 4 days): six fits (three photograph seeds,
+two random streams of the renderer) erred by −18 % to +3.5 %, rms 10.6 %, so 15 % is ≈ 1.4σ and a change
+of the renderer's random stream can flip it (docs/notes/analysis-by-synthesis.md, "The 2-D juice test's
+power"): a change that keeps the images keeps it. A glass channel's refined absorption spreads by
+≈ 2.5 % at 64 spp (docs/fit.md), ≈ 3.6 % at the test's 32, so 15 % is ≈ 4σ. The interval's coverage is measured by
 benchmarks/fit_coverage.py (10 of 10 juice fits) and asserted on a fast synthetic renderer in
 tests/test_fit.py; here the tests check the issue's criteria.
 """
