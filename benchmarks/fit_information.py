@@ -11,8 +11,10 @@ with a photograph of 4× the samples, so its noise is ¾ v; two replicates share
 (a sum over the whole image) ties them together, so the script also measures what an estimator with
 this exact Jacobian achieves: ``--renders`` renders at c, in pairs, each pair's one Gauss–Newton step
 against the mean of the others as the photograph — the spread of those steps is the floor a
-refinement with a noise-free Jacobian would reach for one render pair (photograph noise aside). Set
-both beside the fit's measured spread (``docs/notes/analysis-by-synthesis.md``, "The 2-D juice test's
+refinement with a noise-free Jacobian would reach for one render pair (photograph noise aside). Last,
+the same steps with each pair's own Jacobian, as the refinement takes it: central differences at
+±``--fit-step`` under common random numbers, each render's Jacobian weighting the other's residual.
+Set them beside the fit's measured spread (``docs/notes/analysis-by-synthesis.md``, "The 2-D juice test's
 power").
 
     python benchmarks/fit_information.py                          # the 2-D fit test's truth, 24 renders a side
@@ -42,9 +44,11 @@ def main() -> None:
     parser.add_argument("--spp", type=int, default=128, help="the fit's samples per pixel")
     parser.add_argument("--renders", type=int, default=24, help="renders on each side of the difference")
     parser.add_argument("--step", type=float, default=math.log(1.5), help="half the difference, in log c")
+    parser.add_argument("--fit-step", type=float, default=0.2798,
+                        help="the refinement's half difference in log c (the juice grid's: 0.28)")
     args = parser.parse_args()
-    if args.renders < 2 or args.spp < 1 or not args.step > 0 or not args.concentration > 0:
-        parser.error("need --renders ≥ 2, --spp ≥ 1, --step > 0 and --concentration > 0")
+    if args.renders < 4 or args.spp < 1 or not args.step > 0 or not args.fit_step > 0 or not args.concentration > 0:
+        parser.error("need --renders ≥ 4, --spp ≥ 1, --step and --fit-step > 0 and --concentration > 0")
 
     x, y, w, h = PATCH
     mask = np.zeros((HEIGHT, WIDTH), bool)
@@ -72,14 +76,19 @@ def main() -> None:
           f"two replicates pooled (or one render pair against a noise-free photograph) "
           f"{math.sqrt(0.5 / information):.4f}")
     centre = blocks(args.concentration, 900)
-    weights = jacobian / variance
-    steps = []
-    for k in range(0, args.renders - 1, 2):
-        photograph = np.delete(centre, [k, k + 1], axis=0).mean(axis=0)
-        pair = 0.5 * (centre[k] + centre[k + 1])
-        steps.append(-float(np.sum(weights * (pair - photograph)) / np.sum(weights * jacobian)))
-    print(f"measured: one step with this Jacobian from {len(steps)} render pairs, each against the mean of the "
-          f"others: σ(log c) {np.std(steps, ddof=1):.4f}")
+    up, down = (blocks(args.concentration * math.exp(s * args.fit_step), 900) for s in (1, -1))
+    weights = 1.0 / variance
+    exact, own = [], []
+    for a in range(0, args.renders - 1, 2):
+        b = a + 1
+        photograph = np.delete(centre, [a, b], axis=0).mean(axis=0)
+        r_a, r_b = centre[a] - photograph, centre[b] - photograph
+        j_a, j_b = ((up[k] - down[k]) / (2 * args.fit_step) for k in (a, b))
+        exact.append(-float(np.sum(weights * jacobian * (r_a + r_b) / 2) / np.sum(weights * jacobian ** 2)))
+        own.append(-float(np.sum(weights * (j_a * r_b + j_b * r_a)) / np.sum(weights * (j_a * j_b + j_b * j_a))))
+    print(f"measured over {len(exact)} render pairs, one Gauss–Newton step each against the mean of the other "
+          f"renders: σ(log c) {np.std(exact, ddof=1):.4f} with the exact Jacobian, {np.std(own, ddof=1):.4f} "
+          f"with the pair's own")
 
 
 if __name__ == "__main__":
