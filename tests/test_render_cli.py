@@ -63,6 +63,24 @@ def test_scene_file_drives_the_render(cli, tmp_path):
     assert not np.allclose(image, read_exr(tmp_path / "default.exr"), rtol=0.05, atol=1e-3)
 
 
+def test_rr_weight_reaches_the_integrator(cli, tmp_path):
+    """``--rr-weight`` renders what the library renders with that integrator property (same seed), which is
+    not the default's image: the roulette's decisions differ."""
+    from scatterlab.render.progressive import ProgressiveRenderer
+    from scatterlab.render.scenes.liquid_glass import LiquidGlassScene, load_scene
+
+    code, _, err = cli("render", "juice", "--rr-weight", "0.5", "--spp", "4", *SMALL, "--out", str(tmp_path / "a.exr"))
+    assert code == 0, err
+    image = read_exr(tmp_path / "a.exr")
+
+    def library(properties):
+        scene = load_scene(LiquidGlassScene(), width=32, height=24, integrator_properties=properties)
+        return ProgressiveRenderer(scene, spp_per_pass=4, seed=0).run(spp=4).image
+
+    assert np.allclose(image, library({"rr_weight": 0.5}), rtol=1e-3, atol=1e-5)
+    assert not np.allclose(image, library(None), rtol=0.05, atol=1e-3)
+
+
 BAD = [
     (["--spp", "-4"], "[1, "),
     (["--spp", "0"], "[1, "),
@@ -71,6 +89,9 @@ BAD = [
     (["--width", "abc"], "not an integer"),
     (["--out", "/no/such/folder/x.png"], "does not exist"),
     (["--out", "picture.jpg"], ".png or .exr"),
+    (["--rr-weight", "0"], "(0, 1]"),
+    (["--rr-weight", "1.5"], "(0, 1]"),
+    (["--rr-weight", "0.5", "--integrator", "volpathmis"], "property of volpath_mnee"),
 ]
 
 

@@ -86,6 +86,9 @@ def _add_single_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--height", type=positive_int, default=300, metavar="H")
     parser.add_argument("--out", required=True, metavar="FILE.png|FILE.exr")
     parser.add_argument("--save-scene", metavar="FILE.json", help="also write the scene description as JSON")
+    parser.add_argument("--rr-weight", type=number(0, 1, low_open=True), default=None, metavar="W",
+                        help="volpath_mnee's roulette plays only once a path's weight is below W (default 1; 0.5: "
+                             "the juice ~1.3× lower error at equal time, each sample ~20 %% dearer)")
     _add_denoise_flag(parser)
     parser.set_defaults(run=run_liquid)
 
@@ -152,11 +155,14 @@ def _max_depth(args: argparse.Namespace, description) -> int:
 
 def run_liquid(args: argparse.Namespace) -> int:
     from scatterlab.cli._rendering import render_and_report
+    from scatterlab.errors import ScatterLabError
     from scatterlab.materials import get_liquid
     from scatterlab.render.io import check_outputs
     from scatterlab.render.scenes.liquid_glass import load_scene, scene_optics
     from scatterlab.render.scenes.registry import save_scene
 
+    if args.rr_weight is not None and args.integrator != "volpath_mnee":
+        raise ScatterLabError(f"--rr-weight is a property of volpath_mnee, not of {args.integrator}")
     liquid = args.liquid_model or get_liquid(args.recipe)
     description = scene_description(args.scene, liquid.name, given_values(args, liquid))
     optics = scene_optics(description)  # validates the liquid's parameters before any rendering
@@ -166,7 +172,8 @@ def run_liquid(args: argparse.Namespace) -> int:
     # OIDN needs each pixel's noise to be its own: a Gaussian filter spreads every sample over its neighbours
     scene = load_scene(description, width=args.width, height=args.height, optics=optics, integrator=args.integrator,
                        max_depth=_max_depth(args, description), variant=_variant(args),
-                       pixel_filter="box" if args.denoise else "gaussian")
+                       pixel_filter="box" if args.denoise else "gaussian",
+                       integrator_properties=None if args.rr_weight is None else {"rr_weight": args.rr_weight})
     return render_and_report(scene, args)
 
 

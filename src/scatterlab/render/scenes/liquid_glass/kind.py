@@ -49,5 +49,5 @@ def build(description: LiquidGlassScene, width: int, height: int, **options: Any
 
 KIND = SceneKind("liquid", LiquidGlassScene, build, update, structure,
                  summary="a drinking glass of a scattering liquid on a white table (paper I)",
-                 options=("integrator", "max_depth", "pixel_filter", "variant", "optics"),
+                 options=("integrator", "max_depth", "pixel_filter", "variant", "optics", "integrator_properties"),
                  presets={"juice": LiquidGlassScene})

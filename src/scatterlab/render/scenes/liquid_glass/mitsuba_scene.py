@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -38,8 +38,11 @@ PIXEL_FILTERS = ("gaussian", "box")
 
 def scene_dict(description: LiquidGlassScene, optics: SceneOptics, *, width: int, height: int,
                integrator: str = DEFAULT_INTEGRATOR, max_depth: int = 256, variant: str | None = None,
-               pixel_filter: str = "gaussian") -> dict:
-    """The Mitsuba scene dictionary (meshes and media already instantiated; ScatterLab's plugins registered)."""
+               pixel_filter: str = "gaussian", integrator_properties: Mapping[str, Any] | None = None) -> dict:
+    """The Mitsuba scene dictionary (meshes and media already instantiated; ScatterLab's plugins registered).
+
+    ``integrator_properties`` are added to the integrator's (e.g. ``{"rr_weight": 0.5}`` for ``volpath_mnee``;
+    each plugin's docstring lists its own); the plugin validates them when the scene is loaded."""
     from scatterlab.render.plugins import register
     from scatterlab.render.shapes import mitsuba_mesh
 
@@ -79,7 +82,7 @@ def scene_dict(description: LiquidGlassScene, optics: SceneOptics, *, width: int
                               "environment.radiance > 0")
     return {
         "type": "scene",
-        "integrator": {"type": integrator, "max_depth": int(max_depth)},
+        "integrator": {**(integrator_properties or {}), "type": integrator, "max_depth": int(max_depth)},
         "sensor": _sensor_dict(camera, width, height, pixel_filter),
         **studio.shape_dicts(mi),
         **lights,
@@ -94,15 +97,16 @@ LIQUID_INTERFACES = ("glass_liquid", "liquid_air")
 
 def load_scene(description: LiquidGlassScene, *, width: int = 400, height: int = 300, optics: SceneOptics | None = None,
                integrator: str = DEFAULT_INTEGRATOR, max_depth: int = 256, variant: str | None = None,
-               pixel_filter: str = "gaussian") -> Any:
-    """Build the Mitsuba scene for ``description`` (optics from the models unless given)."""
+               pixel_filter: str = "gaussian", integrator_properties: Mapping[str, Any] | None = None) -> Any:
+    """Build the Mitsuba scene for ``description`` (optics from the models unless given; ``integrator_properties``
+    as in :func:`scene_dict`)."""
     from scatterlab.render.backend import mitsuba
 
     mi = mitsuba(variant)
     optics = optics or scene_optics(description)
     return mi.load_dict(scene_dict(description, optics, width=width, height=height,
                                    integrator=integrator, max_depth=max_depth, variant=variant,
-                                   pixel_filter=pixel_filter))
+                                   pixel_filter=pixel_filter, integrator_properties=integrator_properties))
 
 
 def _liquid_medium(mi, optics: SceneOptics):
