@@ -11,6 +11,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
+from scatterlab import ScatterLabError
 from scatterlab.exr import read_exr
 from scatterlab.render.io import to_srgb8, write_image_pair
 
@@ -79,6 +80,8 @@ def test_rr_weight_reaches_the_integrator(cli, tmp_path):
 
     assert np.allclose(image, library({"rr_weight": 0.5}), rtol=1e-3, atol=1e-5)
     assert not np.allclose(image, library(None), rtol=0.05, atol=1e-3)
+    with pytest.raises(ScatterLabError, match=r"rr_weight in \(0, 1\]"):  # the plugin's refusal, unwrapped
+        library({"rr_weight": 2.0})
 
 
 BAD = [

@@ -101,12 +101,16 @@ def load_scene(description: LiquidGlassScene, *, width: int = 400, height: int =
     """Build the Mitsuba scene for ``description`` (optics from the models unless given; ``integrator_properties``
     as in :func:`scene_dict`)."""
     from scatterlab.render.backend import mitsuba
+    from scatterlab.render.plugins import load_error
 
     mi = mitsuba(variant)
     optics = optics or scene_optics(description)
-    return mi.load_dict(scene_dict(description, optics, width=width, height=height,
-                                   integrator=integrator, max_depth=max_depth, variant=variant,
-                                   pixel_filter=pixel_filter, integrator_properties=integrator_properties))
+    spec = scene_dict(description, optics, width=width, height=height, integrator=integrator, max_depth=max_depth,
+                      variant=variant, pixel_filter=pixel_filter, integrator_properties=integrator_properties)
+    try:
+        return mi.load_dict(spec)
+    except RuntimeError as exc:  # e.g. an integrator property its plugin refuses
+        raise load_error(exc) from None
 
 
 def _liquid_medium(mi, optics: SceneOptics):
