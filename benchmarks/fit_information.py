@@ -34,6 +34,7 @@ PATCH = (18, 8, 36, 36)
 
 
 def main() -> None:
+    from scatterlab.compare import Region
     from scatterlab.fit.cost import DEFAULT_BLOCK, block_means
     from scatterlab.fit.liquid_glass import LiquidRenderer
     from scatterlab.render.scenes.liquid_glass import LiquidGlassScene
@@ -50,9 +51,7 @@ def main() -> None:
     if args.renders < 4 or args.spp < 1 or not args.step > 0 or not args.fit_step > 0 or not args.concentration > 0:
         parser.error("need --renders ≥ 4, --spp ≥ 1, --step and --fit-step > 0 and --concentration > 0")
 
-    x, y, w, h = PATCH
-    mask = np.zeros((HEIGHT, WIDTH), bool)
-    mask[y:y + h, x:x + w] = True
+    mask = Region(patch=PATCH).select((HEIGHT, WIDTH, 3))
 
     def blocks(concentration: float, first_seed: int) -> np.ndarray:
         scene = LiquidGlassScene().with_liquid(concentration_g_per_l=concentration, storage_days=args.storage_days)

@@ -24,15 +24,14 @@ DEFAULT_CONFIGS = [{}, {"rr_weight": 0.5}, {"nee": False, "rr_weight": 0.5}, {"t
 
 
 def _scene(description, width: int, height: int, config: dict):
-    from scatterlab.render.backend import mitsuba
-    from scatterlab.render.scenes.liquid_glass import scene_optics
-    from scatterlab.render.scenes.liquid_glass.mitsuba_scene import scene_dict
+    """The scene with the configuration's integrator (``type``, default volpath_mnee) and its properties."""
+    from scatterlab.render.integrators import DEFAULT_INTEGRATOR
+    from scatterlab.render.scenes.liquid_glass import load_scene
 
-    mi = mitsuba()
-    spec = scene_dict(description, scene_optics(description), width=width, height=height,
-                      max_depth=description.liquid.liquid().max_depth)
-    spec["integrator"].update(config)
-    return mi.load_dict(spec)
+    properties = dict(config)
+    integrator = properties.pop("type", DEFAULT_INTEGRATOR)
+    return load_scene(description, width=width, height=height, integrator=integrator,
+                      max_depth=description.liquid.liquid().max_depth, integrator_properties=properties)
 
 
 def main() -> None:

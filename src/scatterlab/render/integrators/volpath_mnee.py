@@ -267,8 +267,8 @@ class VolpathMNEE(mi.SamplingIntegrator):
         """Chain NEE past the phase stage in two symbolic conditionals: the depth stage's straight ray only in
         packets holding an attempt, the seed and Newton's solve only in packets where one survived it.
         Dr.Jit's LLVM backend skips a conditional's body in a packet with no active lane, where masked code
-        runs in every packet: whole milk 1.14× faster a sample (its deep vertices rarely attempt), the juice
-        unchanged (a third of its vertices attempt, so nearly every packet has one)."""
+        runs in every packet: whole milk 1.23× faster a pass (its deep vertices rarely attempt), the juice
+        1.07× (a third of its vertices attempt, so nearly every packet has one)."""
         contribution, connected = mi.Spectrum(0.0), mi.Bool(False)
         if attempt:
             # the depth stage before the seed: one straight ray decides, and only survivors trace the reverse chain
