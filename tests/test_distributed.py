@@ -115,6 +115,8 @@ def test_ray_sweep_equals_the_serial_one_bit_for_bit_and_survives_a_killed_worke
     executor = make_executor("ray", workers=2)
     try:
         pids = [ray.get(actor.identity.remote())["pid"] for actor in executor.actors]
+        # at the driver's priority, not Ray's nice 15: beside any busy process those starve
+        assert [os.getpriority(os.PRIO_PROCESS, pid) for pid in pids] == [os.nice(0)] * 2
         killed = threading.Event()
 
         def kill_one_when_busy():

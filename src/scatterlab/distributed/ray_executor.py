@@ -45,7 +45,7 @@ class RayExecutor:
         joining = address is not None
         if not ray.is_initialized():
             options = dict(include_dashboard=False, log_to_driver=False, logging_level="ERROR",
-                           runtime_env={"env_vars": _forwarded_environment()})
+                           runtime_env={"env_vars": _forwarded_environment(local=not joining)})
             try:
                 ray.init(address=address, **options) if joining else ray.init(num_cpus=workers or cores, **options)
             except (ConnectionError, RuntimeError, ValueError) as exc:
@@ -120,8 +120,13 @@ class RayExecutor:
         self.actors = []
 
 
-def _forwarded_environment() -> dict[str, str]:
+def _forwarded_environment(*, local: bool) -> dict[str, str]:
     """What a worker needs of the driver's environment: the libLLVM Dr.Jit must load (set by
-    :func:`~scatterlab.render.backend.choose_variant`, which runs first)."""
+    :func:`~scatterlab.render.backend.choose_variant`, which runs first). On a local cluster the
+    workers also run at the driver's priority: Ray starts them at nice 15, and on a machine where
+    anything else is busy they then get a few per cent of a core — a 10-render sweep at 32×24 took
+    245 s instead of 3 s beside two busy processes on 2 cores (``benchmarks/RESULTS.md``). A joined
+    cluster keeps its own setting."""
+    environment = {"RAY_worker_niceness": str(os.nice(0))} if local else {}
     path = os.environ.get("DRJIT_LIBLLVM_PATH")
-    return {"DRJIT_LIBLLVM_PATH": path} if path else {}
+    return {**environment, "DRJIT_LIBLLVM_PATH": path} if path else environment
