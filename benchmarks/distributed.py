@@ -8,14 +8,20 @@ Speed-up: the same realistic sweep (160×120, 64 spp, 8 cells) on 1 and 2 Ray wo
 the distinct generated kernels (by hash) a worker launches in its first task and new ones in
 all later tasks (should be 0: the scene is loaded once and only updated).
 
+With ``--busy N``, instead: one sweep of 10 small renders (32×24, 16 spp; start-up included, as a user
+meets it) in process and on 2 Ray workers, beside N processes that keep a core busy each — where Ray's
+default worker priority (nice 15) starved the workers.
+
     python benchmarks/distributed.py           # ≈ 3 min on 2 cores
     python benchmarks/distributed.py --json    # JSON lines on stdout, the tables on stderr
+    python benchmarks/distributed.py --busy 2  # beside two busy processes
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
 import tempfile
 import time
@@ -44,10 +50,39 @@ def sweep_seconds(task_list, executor) -> float:
         return time.perf_counter() - start
 
 
+def busy_machine(busy: int) -> list[dict]:
+    """Wall time of a first sweep (executor made, 10 renders) in process and on 2 Ray workers, beside
+    ``busy`` processes spinning on a core each."""
+    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(busy)]
+    rows = []
+    try:
+        for engine, workers in (("serial", None), ("ray", 2)):
+            start = time.perf_counter()
+            executor = make_executor(engine, workers=workers)
+            sweep_seconds(tasks(10, width=32, height=24, spp=16), executor)
+            rows.append({"measure": "busy_machine", "busy_processes": busy, "engine": engine, "workers": workers or 1,
+                         "seconds": time.perf_counter() - start})
+            executor.close()
+    finally:
+        for spinner in spinners:
+            spinner.kill()
+    return rows
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--busy", type=int, metavar="N", help="only the sweep beside N busy processes")
     args = parser.parse_args()
+    if args.busy is not None:
+        if not 0 <= args.busy <= 64:
+            parser.error("--busy must be in [0, 64]")
+        for row in busy_machine(args.busy):
+            print(f"beside {row['busy_processes']} busy processes: {row['engine']} ({row['workers']} worker(s)), "
+                  f"10 renders of 32×24 at 16 spp with start-up: {row['seconds']:.1f} s", file=sys.stderr)
+            if args.json:
+                print(json.dumps(row), flush=True)
+        return 0
     rows = []
 
     def report(row: dict, text: str) -> None:

@@ -1,16 +1,18 @@
 """``scatterlab fit juice``: recovery of production parameters from rendered photographs, and bad input.
 
-A "photograph" is rendered at parameters drawn at random (fixed generator seed), with 4×
-the fit's samples, another seed, a 1.25× exposure and sensor noise. The refined concentration's
-error over ten photographs is 6.1 % rms at 128 spp since the coarse-to-fine scan (10.5 % before:
-benchmarks/fit_coverage.py, benchmarks/RESULTS.md) in 1-D fits, so the issue's 15 % is ≈ 2.5σ there. The
-2-D fit of the first test spreads more at its truth (0.64 g/l, 4 days): six fits (three photograph seeds,
-two random streams of the renderer) erred by −18 % to +3.5 %, rms 10.6 %, so 15 % is ≈ 1.4σ and a change
-of the renderer's random stream can flip it (docs/notes/analysis-by-synthesis.md, "The 2-D juice test's
-power"): a change that keeps the images keeps it. A glass channel's refined absorption spreads by
-≈ 2.5 % at 64 spp (docs/fit.md), ≈ 3.6 % at the test's 32, so 15 % is ≈ 4σ. The interval's coverage is measured by
-benchmarks/fit_coverage.py (10 of 10 juice fits) and asserted on a fast synthetic renderer in
-tests/test_fit.py; here the tests check the issue's criteria.
+A "photograph" is rendered at parameters drawn at random (fixed generator seed), with 4× the fit's
+samples (16× in the 2-D test), another seed, a 1.25× exposure and sensor noise. The refined
+concentration's error over ten photographs is 6.1 % rms at 128 spp since the coarse-to-fine scan (10.5 %
+before: benchmarks/fit_coverage.py, benchmarks/RESULTS.md) in 1-D fits, so the issue's 15 % is ≈ 2.5σ
+there. The 2-D fit of the first test spreads more at its truth (0.64 g/l, 4 days). With its photograph at
+512 spp, six fits (three photograph seeds, two random streams of the renderer) erred by −18 % to +3.5 %,
+rms 10.6 %: 15 % was ≈ 1.4σ, and a change of the renderer's random stream could flip it. So that
+photograph is rendered at 2 048 spp (+20 s): six fits (three photograph seeds, fit seeds 0 and 10) then
+erred by −12.2 % to +3.3 %, rms 6.7 %, and 15 % is ≈ 2.2σ (docs/notes/analysis-by-synthesis.md, "The 2-D
+juice test's power"). A change that keeps the images keeps the test's result. A glass channel's refined
+absorption spreads by ≈ 2.5 % at 64 spp (docs/fit.md), ≈ 3.6 % at the test's 32, so 15 % is ≈ 4σ. The
+interval's coverage is measured by benchmarks/fit_coverage.py (10 of 10 juice fits) and asserted on a fast
+synthetic renderer in tests/test_fit.py; here the tests check the issue's criteria.
 """
 
 import json
@@ -30,6 +32,8 @@ pytestmark = pytest.mark.slow
 JUICE_PARAMETERS = fit_parameters(get_liquid("juice"))
 WIDTH, HEIGHT = 64, 48
 FIT_SPP = 128
+#: The 2-D test's photograph: its Monte Carlo noise at 4 × FIT_SPP was a large share of that fit's error.
+PHOTOGRAPH_SPP_2D = 16 * FIT_SPP
 #: The glass and its shadow on the table, in the 64×48 framing.
 GLASS_AND_SHADOW = Region(patch=(18, 8, 36, 36))
 
@@ -45,7 +49,8 @@ def test_recovers_concentration_and_storage_from_a_photograph():
     concentration = float(np.exp(rng.uniform(np.log(0.5), np.log(2.0))))
     storage_days = float(rng.choice(JUICE_PARAMETERS["storage_days"].grid))
     truth = LiquidGlassScene().with_liquid(concentration_g_per_l=concentration, storage_days=storage_days)
-    result = fit_liquid(_photograph(truth, seed=1), GLASS_AND_SHADOW, spp=FIT_SPP, progress=False)
+    result = fit_liquid(_photograph(truth, seed=1, spp=PHOTOGRAPH_SPP_2D), GLASS_AND_SHADOW, spp=FIT_SPP,
+                        progress=False)
     assert result.estimate["storage_days"] == storage_days
     assert result.estimate["concentration"] == pytest.approx(concentration, rel=0.15)
     low, high = result.uncertainty["concentration"]
