@@ -70,7 +70,7 @@ def test_rr_weight_reaches_the_integrator(cli, tmp_path):
     from scatterlab.render.progressive import ProgressiveRenderer
     from scatterlab.render.scenes.liquid_glass import LiquidGlassScene, load_scene
 
-    code, _, err = cli("render", "juice", "--rr-weight", "0.5", "--spp", "4", *SMALL, "--out", str(tmp_path / "a.exr"))
+    code, _, err = cli("render", "juice", "--rr-weight", "0.25", "--spp", "4", *SMALL, "--out", str(tmp_path / "a.exr"))
     assert code == 0, err
     image = read_exr(tmp_path / "a.exr")
 
@@ -78,7 +78,7 @@ def test_rr_weight_reaches_the_integrator(cli, tmp_path):
         scene = load_scene(LiquidGlassScene(), width=32, height=24, integrator_properties=properties)
         return ProgressiveRenderer(scene, spp_per_pass=4, seed=0).run(spp=4).image
 
-    assert np.allclose(image, library({"rr_weight": 0.5}), rtol=1e-3, atol=1e-5)
+    assert np.allclose(image, library({"rr_weight": 0.25}), rtol=1e-3, atol=1e-5)
     assert not np.allclose(image, library(None), rtol=0.05, atol=1e-3)
     with pytest.raises(ScatterLabError, match=r"rr_weight in \(0, 1\]"):  # the plugin's refusal, unwrapped
         library({"rr_weight": 2.0})

@@ -55,7 +55,9 @@ core = ctypes.CDLL(str(Path(dr.__file__).with_name("libdrjit-core.so")))
 width = core._Z21jit_llvm_vector_widthv
 width.restype = ctypes.c_uint32
 image = np.asarray(mi.render(load_scene(LiquidGlassScene(), width=16, height=12), spp=4, seed=3))
-np.save(sys.argv[1], image)
+walk = np.asarray(mi.render(load_scene(LiquidGlassScene(), width=48, height=36, integrator_properties={"nee": False}),
+                            spp=8, seed=1))
+np.savez(sys.argv[1], image=image, walk=walk)
 print(width())
 """
 
@@ -63,7 +65,10 @@ print(width())
 def test_the_cpu_kernels_vector_width_can_be_chosen_and_images_do_not_depend_on_it(tmp_path):
     """SCATTERLAB_LLVM_TARGET=avx2 compiles 8-lane kernels on an AVX-512 machine (how the suite runs at AVX2
     width); each sample's random numbers follow its index, not its lane, so the image is the same up to float
-    rounding (measured: 2·10⁻⁵ relative at most; math functions vectorise differently at each width)."""
+    rounding (math functions vectorise differently at each width). The walks alone (``nee`` off) match on a
+    larger image (measured 3·10⁻⁶ at most). With chain NEE, a contribution whose roulette draw or Newton
+    residual lands within rounding of its threshold can go either way: on 48×36 at 8 spp 141 of 5 184 values
+    differed (by up to 0.014 in radiance); the 16×12 probe has none (6·10⁻⁶)."""
     import numpy as np
     import pytest
 
@@ -71,14 +76,16 @@ def test_the_cpu_kernels_vector_width_can_be_chosen_and_images_do_not_depend_on_
 
     runs = {}
     for target in ("native", "avx2"):
-        probe = _python(_WIDTH_PROBE.replace("sys.argv[1]", repr(str(tmp_path / f"{target}.npy"))),
+        probe = _python(_WIDTH_PROBE.replace("sys.argv[1]", repr(str(tmp_path / f"{target}.npz"))),
                         env={"SCATTERLAB_LLVM_TARGET": target})
         if target == "avx2" and "lacks avx2" in probe.stderr:
             pytest.skip("this CPU has no AVX2")
         assert probe.returncode == 0, probe.stderr[-2000:]
         runs[target] = int(probe.stdout.split()[-1])
     assert runs["avx2"] == TARGETS["avx2"][2] == 8
-    assert np.allclose(np.load(tmp_path / "native.npy"), np.load(tmp_path / "avx2.npy"), rtol=1e-4, atol=1e-6)
+    native, avx2 = np.load(tmp_path / "native.npz"), np.load(tmp_path / "avx2.npz")
+    for name in ("image", "walk"):
+        assert np.allclose(native[name], avx2[name], rtol=1e-4, atol=1e-6), name
     unknown = _python("from scatterlab.render.backend import mitsuba; mitsuba('llvm_ad_rgb')",
                       env={"SCATTERLAB_LLVM_TARGET": "avx1024"})
     assert unknown.returncode != 0 and "not a known target" in unknown.stderr

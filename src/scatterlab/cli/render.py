@@ -13,6 +13,7 @@ from scatterlab.cli._liquids import (add_parameter_flags, add_recipe_command, ad
                                      given_values, vary)
 from scatterlab.render.backend import VARIANTS
 from scatterlab.render.integrators import DEFAULT_INTEGRATOR, INTEGRATORS
+from scatterlab.render.integrators.properties import RR_WEIGHT
 
 
 def register(groups: argparse._SubParsersAction) -> None:
@@ -87,8 +88,8 @@ def _add_single_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, metavar="FILE.png|FILE.exr")
     parser.add_argument("--save-scene", metavar="FILE.json", help="also write the scene description as JSON")
     parser.add_argument("--rr-weight", type=number(0, 1, low_open=True), default=None, metavar="W",
-                        help="volpath_mnee's roulette plays only once a path's weight is below W (default 1; 0.5: "
-                             "the juice ~1.3× lower error at equal time, each sample ~20 %% dearer)")
+                        help=f"volpath_mnee's roulette plays only once a path's weight is below W (default "
+                             f"{RR_WEIGHT}: the juice ~1.3× lower error at equal time than 1, pbrt's rule)")
     _add_denoise_flag(parser)
     parser.set_defaults(run=run_liquid)
 

@@ -22,6 +22,14 @@ NO_LIMIT = 2**31 - 1
 CAP_DEPTH = 1 << 16
 
 
+#: Default of ``volpath_mnee``'s ``rr_weight``: roulette plays only on paths whose weight has fallen below it
+#: (a weight window's lower bound), surviving with weight / rr_weight. At 1 (pbrt's and Mitsuba's rule) a juice
+#: path plays at nearly every vertex once absorption has taken a per cent and dies at the absorption rate; 0.5
+#: keeps it until it has lost half its weight: the juice's variance per sample −32 % for +16 % time, 1.3× more
+#: efficient; milk unchanged (``docs/notes/dense-media.md``).
+RR_WEIGHT = 0.5
+
+
 class PathDepths(NamedTuple):
     max_depth: int
     rr_depth: int

@@ -44,7 +44,7 @@ import drjit as dr
 import mitsuba as mi
 
 from scatterlab.errors import ScatterLabError
-from scatterlab.render.integrators.properties import path_depths
+from scatterlab.render.integrators.properties import RR_WEIGHT, path_depths
 from scatterlab.render.integrators.roulette import play, survival
 from scatterlab.render.integrators.chains import (chain_event, direction_differential, escape_probability,
                                                    landing_jacobian, medium_coefficients, normal_differential,
@@ -74,13 +74,6 @@ def _channel(spectrum: Any, index: Any) -> Any:
 NEE_CONTRIBUTION_THRESHOLD = 1.0  # default of the integrator's ``nee_threshold``
 DEPTH_THRESHOLD = 0.1
 
-#: Default ``rr_weight``: roulette plays only on paths whose weight has fallen below it (a weight window's
-#: lower bound), with survival weight / rr_weight. At 1 (pbrt's and Mitsuba's rule) a juice path plays
-#: at nearly every vertex once absorption has taken a per cent, and dies at the absorption rate; 0.5
-#: keeps it until it has lost half its weight: the juice 1.3× more efficient, milk unchanged, but every
-#: fixed-spp render ~20 % slower — the test suite went from 875 s to 1 048 s, past its 15 minutes — so
-#: the default stays 1 (``docs/notes/dense-media.md``).
-RR_WEIGHT = 1.0
 
 
 def _phase_probability(phase_ctx: Any, medium: Any, ref: Any, wi: Any, at_medium_vertex: Any, target: Any,
@@ -155,7 +148,7 @@ class VolpathMNEE(mi.SamplingIntegrator):
        - Depth at which Russian roulette starts (default 5)
      * - rr_weight
        - |float|
-       - Roulette plays only below this weight, surviving with weight/rr_weight, in (0, 1] (default 1; 0.5: the juice 1.3× more efficient)
+       - Roulette plays only below this weight, surviving with weight/rr_weight, in (0, 1] (default 0.5; 1: pbrt's and Mitsuba's rule)
      * - rr_cap_depth
        - |int|
        - Segments after which roulette survives with ≤ 0.95, so that every path ends, unbiased (default 65536, :mod:`~scatterlab.render.integrators.roulette`)
@@ -239,10 +232,11 @@ class VolpathMNEE(mi.SamplingIntegrator):
     def _next_event(self, scene: Any, sampler: Any, ctx: Any, phase_ctx: Any, mei: Any, si: Any, bsdf: Any,
                     scatter: Any, rough: Any, medium: Any, vertex: Any) -> tuple[Any, Any]:
         """(contribution / throughput, connected) of chain NEE from a medium or rough surface vertex; nothing
-        without NEE. The emitter sample and the phase stage run here, masked; their random numbers are drawn
-        with the masks of cb837df (before the conditionals), so that a seed gives the same image with and
-        without them (``rr_weight`` 1): the conditionals of :meth:`_connect` change the speed, not the
-        estimate."""
+        without NEE. The emitter sample and the phase stage run here, masked. All three random numbers are
+        drawn for every ``vertex``, whatever the roulette stages decide: a stage's decision can flip with float
+        rounding (math functions round differently at AVX2 and AVX-512 widths), and a draw that depended on it
+        would shift the rest of the path's random stream — a different walk from then on, which made 30 of a
+        16×12 juice's 576 values differ by up to 11 % between the two widths."""
         if not self.nee:
             return mi.Spectrum(0.0), mi.Bool(False)
         ref = dr.zeros(mi.Interaction3f)
@@ -255,8 +249,8 @@ class VolpathMNEE(mi.SamplingIntegrator):
         vertex_medium[rough & si.is_medium_transition()] = si.target_medium(ds.d)
         phase_stage = dr.select(to_surface, _phase_probability(phase_ctx, vertex_medium, ref, mei.wi, scatter, ds.p,
                                                                attempt, self.threshold), 1.0)
-        attempt = attempt & (sampler.next_1d(attempt) < phase_stage)
-        u_depth = sampler.next_1d(attempt)
+        u_phase, u_depth = sampler.next_1d(vertex), sampler.next_1d(vertex)
+        attempt = attempt & (u_phase < phase_stage)
         return self._connect(scene, ctx, phase_ctx, mei, si, bsdf, scatter, rough, ref, ds, emitter_weight,
                              to_surface, vertex_medium, phase_stage, attempt, u_depth)
 

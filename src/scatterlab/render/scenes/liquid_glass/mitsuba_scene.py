@@ -41,7 +41,7 @@ def scene_dict(description: LiquidGlassScene, optics: SceneOptics, *, width: int
                pixel_filter: str = "gaussian", integrator_properties: Mapping[str, Any] | None = None) -> dict:
     """The Mitsuba scene dictionary (meshes and media already instantiated; ScatterLab's plugins registered).
 
-    ``integrator_properties`` are added to the integrator's (e.g. ``{"rr_weight": 0.5}`` for ``volpath_mnee``;
+    ``integrator_properties`` are added to the integrator's (e.g. ``{"rr_weight": 1.0}`` for ``volpath_mnee``;
     each plugin's docstring lists its own); the plugin validates them when the scene is loaded."""
     from scatterlab.render.plugins import register
     from scatterlab.render.shapes import mitsuba_mesh
