@@ -74,13 +74,23 @@ def _samples(mi, scene, integrator, samples: int) -> np.ndarray:
                      for seed in range(samples)]).astype(np.float64)
 
 
+def _squared_deviations(images: np.ndarray) -> np.ndarray:
+    """(samples, height, width): each sample's squared deviation from its pixel's mean, summed over the channels."""
+    return ((images - images.mean(0)) ** 2).sum(-1)
+
+
+def _variance_map(images: np.ndarray) -> np.ndarray:
+    """(height, width): the per-sample variance of each pixel, summed over the channels."""
+    return _squared_deviations(images).mean(0)
+
+
 def _variance(images: np.ndarray, mask: np.ndarray) -> float:
     """Per-sample variance over the masked pixels, summed over the channels."""
-    return float(((images - images.mean(0)) ** 2).mean(0).sum(-1)[mask].mean())
+    return float(_variance_map(images)[mask].mean())
 
 
 def _tail_share(images: np.ndarray, mask: np.ndarray, fraction: float = 0.01) -> float:
-    deviations = ((images - images.mean(0)) ** 2).sum(-1)[:, mask].ravel()
+    deviations = _squared_deviations(images)[:, mask].ravel()
     top = np.sort(deviations)[::-1][:max(1, int(fraction * deviations.size))]
     return float(top.sum() / max(deviations.sum(), 1e-300))
 
@@ -90,13 +100,12 @@ def _plot(path: str, parts: dict, mask: np.ndarray, title: str) -> None:
 
     plt = pyplot()
     fig, axes = plt.subplots(2, 3, figsize=(11, 5.6), constrained_layout=True)
-    maps = {"all": parts["all"], **{p: parts[p] for p in PARTS}}
-    top = max(np.log10(((x - x.mean(0)) ** 2).mean(0).sum(-1).max() + 1e-12) for x in maps.values())
-    for ax, (name, images) in zip(axes.ravel(), maps.items()):
-        variance = ((images - images.mean(0)) ** 2).mean(0).sum(-1)
+    maps = {name: _variance_map(parts[name]) for name in ("all", *PARTS)}
+    top = max(np.log10(variance.max() + 1e-12) for variance in maps.values())
+    for ax, (name, variance) in zip(axes.ravel(), maps.items()):
         shown = ax.imshow(np.log10(variance + 1e-6), vmin=top - 5, vmax=top, cmap="magma")
         ax.contour(mask, [0.5], colors="w", linewidths=0.5)
-        ax.set_title(f"{name}: {_variance(images, mask):.3g} over the liquid", fontsize=9)
+        ax.set_title(f"{name}: {variance[mask].mean():.3g} over the liquid", fontsize=9)
         ax.set_axis_off()
     fig.colorbar(shown, ax=axes, shrink=0.8, label="log₁₀ variance per sample (RGB summed)")
     fig.suptitle(title, fontsize=10)

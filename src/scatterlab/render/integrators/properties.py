@@ -8,6 +8,8 @@ plugin because their paths differ: ``volpath_mnee`` walks inside dense media (25
 juice; the glass scene passes −1 for milk), ``sss_reference`` ends a walk at the translucent
 boundary with the BSSRDF (16 surface bounces; its roulette survives with at most 0.95 from
 ``rr_depth`` on, so it needs no cap), ``sss_maps`` only follows Fresnel reflections (4).
+``volpath_mnee``'s roulette weight window :data:`RR_WEIGHT` is here too, so that the CLI can name its
+default without importing Mitsuba.
 """
 
 from __future__ import annotations

@@ -75,7 +75,6 @@ NEE_CONTRIBUTION_THRESHOLD = 1.0  # default of the integrator's ``nee_threshold`
 DEPTH_THRESHOLD = 0.1
 
 
-
 def _phase_probability(phase_ctx: Any, medium: Any, ref: Any, wi: Any, at_medium_vertex: Any, target: Any,
                        active: Any, threshold: float) -> Any:
     """q_phase of the attempt from ``ref`` towards ``target``."""
