@@ -8,7 +8,6 @@ Plain Mitsuba users call :func:`register_current` (``import scatterlab.mitsuba``
 variant they set themselves.
 
 * ``volpath_mnee`` (integrator): :class:`~scatterlab.render.integrators.volpath_mnee.VolpathMNEE`
-* ``volpath_guided`` (integrator): :class:`~scatterlab.render.integrators.volpath_guided.VolpathGuided`
 * ``sss_reference`` (integrator): :class:`~scatterlab.render.sss.reference.integrator.SSSReference`
 * ``sss_maps`` (integrator): :class:`~scatterlab.render.sss.maps.integrator.SSSMaps`
 * ``bssrdf`` (BSDF): :class:`~scatterlab.render.sss.material.BSSRDFMaterial`
@@ -26,7 +25,7 @@ from scatterlab.render.merl import PLUGIN as MERL_PLUGIN
 from scatterlab.render.sss import INTEGRATOR_PLUGIN, MATERIAL_PLUGIN
 
 #: Plugin names this package registers with Mitsuba.
-PLUGINS = ("volpath_mnee", "volpath_guided", INTEGRATOR_PLUGIN, "sss_maps", MATERIAL_PLUGIN, MERL_PLUGIN)
+PLUGINS = ("volpath_mnee", INTEGRATOR_PLUGIN, "sss_maps", MATERIAL_PLUGIN, MERL_PLUGIN)
 _registered: set[str] = set()
 
 
@@ -59,8 +58,7 @@ def register_current() -> ModuleType:
 
 #: The modules whose classes derive from Mitsuba's plugin bases, in import order (the material before
 #: the integrator that imports it).
-PLUGIN_MODULES = ("scatterlab.render.integrators.volpath_mnee", "scatterlab.render.integrators.volpath_guided",
-                  "scatterlab.render.merl.bsdf",
+PLUGIN_MODULES = ("scatterlab.render.integrators.volpath_mnee", "scatterlab.render.merl.bsdf",
                   "scatterlab.render.sss.material", "scatterlab.render.sss.reference.integrator",
                   "scatterlab.render.sss.maps.integrator")
 _classes_variant: list[str] = []  # the variant the plugin classes were last defined under
@@ -79,9 +77,8 @@ def _plugin_modules(variant: str) -> list[ModuleType]:
 def _register_all(mi: ModuleType) -> ModuleType:
     if mi.variant() in _registered and _classes_variant == [mi.variant()]:
         return mi
-    volpath_mnee, volpath_guided, merl, material, integrator, maps = _plugin_modules(mi.variant())
+    volpath_mnee, merl, material, integrator, maps = _plugin_modules(mi.variant())
     mi.register_integrator("volpath_mnee", lambda props: volpath_mnee.VolpathMNEE(props))
-    mi.register_integrator("volpath_guided", lambda props: volpath_guided.VolpathGuided(props))
     mi.register_integrator(INTEGRATOR_PLUGIN, lambda props: integrator.SSSReference(props))
     mi.register_integrator("sss_maps", lambda props: maps.SSSMaps(props))
     mi.register_bsdf(MATERIAL_PLUGIN, lambda props: material.BSSRDFMaterial(props))

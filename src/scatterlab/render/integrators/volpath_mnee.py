@@ -292,12 +292,6 @@ class VolpathMNEE(mi.SamplingIntegrator):
                 contribution = dr.select(connected & dr.all(dr.isfinite(value)), value, 0.0)
         return contribution, connected
 
-    def _sample_phase(self, phase_ctx: Any, mei: Any, sampler: Any, scatter: Any) -> tuple[Any, Any, Any]:
-        """(direction, weight f/p, phase-function density for the MIS weights) of the walk's next direction at a
-        medium vertex: the phase function's own sampling here; ``volpath_guided`` resamples it by the light."""
-        return mei.medium.phase_function().sample(phase_ctx, mei, sampler.next_1d(scatter), sampler.next_2d(scatter),
-                                                  scatter)
-
     @dr.syntax
     def sample(self, scene: Any, sampler: Any, ray: Any, medium: Any = None, active: Any = True) -> tuple:
         self._check_scene(scene)
@@ -359,7 +353,9 @@ class VolpathMNEE(mi.SamplingIntegrator):
             L[connected] = L + beta * contribution
 
             # ---- phase-function and BSDF sampling
-            phase_sample, phase_weight, phase_pdf = self._sample_phase(phase_ctx, mei, sampler, scatter)
+            phase = mei.medium.phase_function()
+            phase_sample, phase_weight, phase_pdf = phase.sample(phase_ctx, mei, sampler.next_1d(scatter),
+                                                                 sampler.next_2d(scatter), scatter)
             scatter &= phase_pdf > 0
             hero[scatter] = hero * phase_weight
             depth[scatter] = depth + 1
