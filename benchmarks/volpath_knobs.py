@@ -6,7 +6,7 @@ the two images times their samples per pixel, and the efficiency is 1 / (varianc
 per sample). Every configuration renders one pass in turn, so that a drifting machine moves them alike;
 ratios against the first configuration are what to read.
 
-    python benchmarks/volpath_knobs.py                                     # default vs rr_weight 0.5, nee off, volpathmis
+    python benchmarks/volpath_knobs.py                                     # default vs rr_weight 1 (pbrt's rule), nee off, volpathmis
     python benchmarks/volpath_knobs.py --configs '[{}, {"newton_iterations": 3}]' --passes 12
     python benchmarks/volpath_knobs.py --liquid milk --width 120 --height 90 --passes 4 --json
 """
@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-DEFAULT_CONFIGS = [{}, {"rr_weight": 0.5}, {"nee": False, "rr_weight": 0.5}, {"type": "volpathmis"}]
+DEFAULT_CONFIGS = [{}, {"rr_weight": 1.0}, {"nee": False}, {"type": "volpathmis"}]
 
 
 def _scene(description, width: int, height: int, config: dict):
