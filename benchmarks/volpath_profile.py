@@ -7,7 +7,8 @@
   with ``newton_iterations`` 0: the seed and one traced chain per attempt, the "shadow rays"), ``full``
   (Newton's solves too), and Mitsuba's ``volpathmis`` as the yardstick;
 * **wavefront**: the same pass with Dr.Jit's symbolic loops off (each loop iteration its own kernels), at
-  a small size.
+  a small size;
+* **chains**: solves a pass, the share that finds its chain, chains traced per solve.
 
     python benchmarks/volpath_profile.py [--liquid juice|milk] [--width 200 --height 150] [--rounds 8] [--json]
 """
@@ -52,6 +53,41 @@ def first_pass(renderer) -> dict:
     return {"wall_s": wall, "kernels": len(kernels), "cache_hits": sum(bool(k.get("cache_hit")) for k in kernels),
             "codegen_s": codegen, "compile_s": backend, "execution_s": execution,
             "tracing_and_python_s": max(wall - codegen - backend - execution, 0.0)}
+
+
+def chain_statistics(description, width: int, height: int, spp: int, passes: int = 2) -> dict:
+    """Per pass: chain solves (NEE attempts past the roulette and the MIS weights' re-solves), the share that
+    finds its chain, and the chains traced per solve, from a recording wrapper around the integrator's
+    ``solve_chain`` (which costs the kernel a few scatters, so these passes are not timed)."""
+    import drjit as dr
+    import mitsuba as mi
+
+    from scatterlab.render.integrators import volpath_mnee
+    from scatterlab.render.progressive import ProgressiveRenderer
+
+    counts = dr.zeros(mi.Float, 4)  # solves, found, traces, traces of the failed solves
+    solve = volpath_mnee.solve_chain
+
+    def recording(*args):
+        solution = solve(*args)
+        through = args[-1] & args[7]  # active & to_surface: point and directional lights solve nothing
+        traces = mi.Float(solution.traces)
+        for slot, (value, mask) in enumerate(((1.0, through), (1.0, through & solution.found), (traces, through),
+                                              (traces, through & ~solution.found))):
+            dr.scatter_reduce(dr.ReduceOp.Add, counts, value, mi.UInt32(slot), mask)
+        return solution
+
+    volpath_mnee.solve_chain = recording
+    try:
+        renderer = ProgressiveRenderer(_scene(description, width, height, "volpath_mnee", {}), spp_per_pass=spp, seed=0)
+        for _ in range(passes):
+            renderer.render_pass()
+        solves, found, traces, failed_traces = (float(c) for c in counts.numpy())
+    finally:
+        volpath_mnee.solve_chain = solve
+    return {"solves_per_pass": solves / passes, "found_share": found / max(solves, 1.0),
+            "traces_per_solve": traces / max(solves, 1.0),
+            "traces_per_failed_solve": failed_traces / max(solves - found, 1.0)}
 
 
 def main() -> None:
@@ -110,6 +146,9 @@ def main() -> None:
     emit({"case": "wavefront", "size": small, "wavefront_pass_s": wavefront_s, "megakernel_pass_s": megakernel_s,
           "ratio": wavefront_s / megakernel_s})
 
+    chains = chain_statistics(description, args.width, args.height, args.spp_per_pass)
+    emit({"case": "chains", **chains})
+
     print(f"{args.liquid} {args.width}×{args.height}, {args.spp_per_pass} spp per pass, {variant}", file=sys.stderr)
     for name, record in firsts.items():
         print(f"  first pass {name:14} {record['wall_s']:6.2f} s: tracing {record['tracing_and_python_s']:.2f}, "
@@ -122,6 +161,9 @@ def main() -> None:
         print(f"  phase {name:38} {seconds:.3f} s ({100 * seconds / full:.0f} %)", file=sys.stderr)
     print(f"  full ÷ volpathmis: {full / steady['volpathmis']:.2f}×; wavefront ÷ megakernel at {small[0]}×{small[1]}: "
           f"{wavefront_s / megakernel_s:.0f}×", file=sys.stderr)
+    print(f"  chain solves {chains['solves_per_pass']:.0f} a pass, {100 * chains['found_share']:.1f} % found, "
+          f"{chains['traces_per_solve']:.2f} chains traced per solve ({chains['traces_per_failed_solve']:.2f} per "
+          "failed one)", file=sys.stderr)
 
 
 if __name__ == "__main__":

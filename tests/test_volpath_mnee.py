@@ -80,6 +80,37 @@ def test_the_solver_finds_the_snell_path_through_a_flat_interface(mi):
     assert (np.linalg.norm(landed - y, axis=1) < tolerance).all()
 
 
+def test_a_solve_whose_first_chain_misses_the_target_plane_traces_once(mi):
+    """A seed whose chain leaves away from the light's plane has no Newton step to halve: the solve stops after
+    that one trace (it used to retrace the same chain four more times), and a seed merely off target still
+    iterates to the chain."""
+    import drjit as dr
+
+    from scatterlab.render.integrators.chains import seed_direction, solve_chain
+
+    scene = _slab_scene(mi, 1.5)
+    n = 16
+    rng = np.random.default_rng(11)
+    x0 = np.column_stack([rng.uniform(-0.2, 0.2, n), rng.uniform(-0.2, 0.2, n), np.full(n, -0.2)])
+    y = np.column_stack([np.full(n, 0.3), np.full(n, 0.1), np.full(n, 0.5)])
+    ref = _interaction(mi, x0)
+    target = mi.Point3f(*(y[:, k].astype(np.float32) for k in range(3)))
+    normal = mi.Vector3f(0, 0, -1)
+    emitter = mi.EmitterPtr(scene.shapes()[[s.id() for s in scene.shapes()].index("light")].emitter())
+
+    def solve(seed):
+        return solve_chain(scene, ref, seed, target, normal, emitter, dr.zeros(mi.MediumPtr, n), mi.Bool(True),
+                           mi.Float(dr.inf), 4, 8, mi.Bool(True))
+
+    away = solve(dr.normalize(mi.Vector3f(0.1, 0.0, -1.0)))  # downwards, away from the interface and the light
+    assert not np.asarray(away.found).any()
+    assert (np.asarray(away.traces) == 1).all()
+    seed, _ = seed_direction(scene, ref, target, normal, 4, mi.Bool(True))
+    off = solve(dr.normalize(seed + mi.Vector3f(0.05, -0.05, 0.0)))
+    assert np.asarray(off.found).all()
+    assert (np.asarray(off.traces) > 1).all()
+
+
 def test_chain_jacobian_matches_finite_differences_through_the_curved_glass(mi):
     """∂y/∂ω₀ from ray differentials (smooth normals of the glass wall included) against
     central differences of traced chains; their truncation error is O(h²·curvature)."""
