@@ -59,13 +59,17 @@ def busy_machine(busy: int) -> list[dict]:
         for engine, workers in (("serial", None), ("ray", 2)):
             start = time.perf_counter()
             executor = make_executor(engine, workers=workers)
-            sweep_seconds(tasks(10, width=32, height=24, spp=16), executor)
+            try:
+                sweep_seconds(tasks(10, width=32, height=24, spp=16), executor)
+                seconds = time.perf_counter() - start  # start-up and sweep, not the shutdown
+            finally:
+                executor.close()
             rows.append({"measure": "busy_machine", "busy_processes": busy, "engine": engine, "workers": workers or 1,
-                         "seconds": time.perf_counter() - start})
-            executor.close()
+                         "seconds": seconds})
     finally:
         for spinner in spinners:
             spinner.kill()
+            spinner.wait()
     return rows
 
 

@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import statistics
 import sys
@@ -68,9 +69,12 @@ def chain_statistics(description, width: int, height: int, spp: int, passes: int
     counts = dr.zeros(mi.Float, 4)  # solves, found, traces, traces of the failed solves
     solve = volpath_mnee.solve_chain
 
-    def recording(*args):
-        solution = solve(*args)
-        through = args[-1] & args[7]  # active & to_surface: point and directional lights solve nothing
+    signature = inspect.signature(solve)
+
+    def recording(*args, **kwargs):
+        solution = solve(*args, **kwargs)
+        given = signature.bind(*args, **kwargs).arguments
+        through = given["active"] & given["to_surface"]  # point and directional lights solve nothing
         traces = mi.Float(solution.traces)
         for slot, (value, mask) in enumerate(((1.0, through), (1.0, through & solution.found), (traces, through),
                                               (traces, through & ~solution.found))):
