@@ -3,7 +3,9 @@
 Renders the default glass scene (juice, or whole milk with ``--liquid milk``) progressively with
 ``volpath_mnee`` (next-event estimation through the glass) and Mitsuba's stock ``volpathmis`` and
 ``volpath``, all in the same run — and, with ``--previous REV``, the ``volpath_mnee`` of an earlier
-commit, run from a git worktree of it — and records the mean squared error over the liquid region
+commit, run from a git worktree of it; and ``volpath_mnee+adaptive``, the same integrator through
+``render.adaptive``'s renderer (``--adaptive``: the passes go where the image is noisy, with the MSE
+outside the liquid reported beside, where it gives samples up) — and records the mean squared error over the liquid region
 (pixels whose straight camera ray crosses the liquid) against a long reference rendered first. The
 reference's own noise is estimated from the difference of its two independent halves and subtracted,
 so the figures are MSEs against the converged image. Each MSE is split into luminance (the error of
@@ -37,6 +39,7 @@ from scatterlab.render.progressive import ProgressiveRenderer
 from scatterlab.render.scenes.liquid_glass import LiquidGlassScene, liquid_mask, load_scene
 
 NEW = "volpath_mnee"
+ADAPTIVE = "+adaptive"  # the same integrator through render.adaptive's renderer
 STOCK = ("volpathmis", "volpath")
 CHECKPOINTS = (2, 4, 8, 15, 30, 60, 120, 240)
 
@@ -53,6 +56,14 @@ def mse_split(image: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> tup
     return float(np.mean(np.broadcast_to(luma, error.shape) ** 2)), float(np.mean((error - luma) ** 2))
 
 
+def display_mse(image: np.ndarray, reference: np.ndarray) -> float:
+    """The MSE of the displayed pictures (sRGB-encoded, clipped, in [0, 1]) over the whole image: the noise
+    one sees, wherever it is."""
+    from scatterlab.color.display import working_to_srgb
+
+    return float(np.mean((working_to_srgb(image) - working_to_srgb(reference)) ** 2))
+
+
 def render_reference(description, args, mask) -> tuple[np.ndarray, float, dict]:
     """Two independent halves of a long volpath_mnee render: (mean, noise variance of the mean, record)."""
     halves, spp = [], 0
@@ -66,13 +77,20 @@ def render_reference(description, args, mask) -> tuple[np.ndarray, float, dict]:
     # each half has twice the mean's noise variance: E|h1 − h2|² = 4 var(mean)
     noise = np.array([mse(halves[0], halves[1], mask), *mse_split(halves[0], halves[1], mask)]) / 4
     record = {"case": "reference", "integrator": NEW, "spp": spp, "seconds": time.perf_counter() - tick,
-              "noise_mse": noise[0], "noise_luma_chroma": noise[1:].tolist()}
+              "noise_mse": noise[0], "noise_luma_chroma": noise[1:].tolist(),
+              "noise_mse_outside_liquid": mse(halves[0], halves[1], ~mask) / 4,
+              "noise_display_mse_image": display_mse(halves[0], halves[1]) / 4}
     return (halves[0] + halves[1]) / 2, noise, record
 
 
-def convergence(description, integrator: str, args, reference, noise, mask) -> dict:
+def convergence(description, integrator: str, args, reference, noise, mask, *, adaptive: bool = False) -> dict:
     scene = load_scene(description, width=args.width, height=args.height, integrator=integrator)
-    renderer = ProgressiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=0)
+    if adaptive:
+        from scatterlab.render.adaptive import AdaptiveRenderer  # not in the --previous commits' trees
+
+        renderer = AdaptiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=0)
+    else:
+        renderer = ProgressiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=0)
     start = time.perf_counter()
     renderer.render_pass()
     first_pass = time.perf_counter() - start
@@ -88,8 +106,15 @@ def convergence(description, integrator: str, args, reference, noise, mask) -> d
             curve.append((round(elapsed, 2), renderer.spp, *map(float, errors)))
             pending.pop(0)
     seconds = time.perf_counter() - start
-    return {"case": "convergence", "integrator": integrator, "first_pass_s": first_pass, "steady_pass_s": steady_pass,
-            "samples_per_s": args.width * args.height * renderer.spp / seconds, "mse_at_budget": curve[-1][2],
+    spp_map = getattr(renderer, "spp_map", None)  # the --previous commits have no adaptive renderer
+    spp_map = np.full(mask.shape, renderer.spp) if spp_map is None else spp_map
+    return {"case": "convergence", "integrator": integrator + (ADAPTIVE if adaptive else ""),
+            "first_pass_s": first_pass, "steady_pass_s": steady_pass,
+            "samples_per_s": float(spp_map.sum()) / seconds, "mse_at_budget": curve[-1][2],
+            # the rest of the picture (table, backdrop, glass): what adaptive sampling gives up there
+            "mse_outside_liquid_at_budget": mse(image, reference, ~mask),
+            "display_mse_image_at_budget": display_mse(image, reference),
+            "spp_outside_liquid": float(spp_map[~mask].mean()), "spp_liquid": float(spp_map[mask].mean()),
             "chroma_share_at_budget": curve[-1][4] / max(curve[-1][2], 1e-30),
             "spp_at_budget": curve[-1][1], "curve_seconds_spp_mse_luma_chroma": curve}
 
@@ -135,7 +160,7 @@ def plot(curves: dict, path: str, title: str) -> None:
     from scatterlab.plotting import pyplot, save_figure
 
     fig, ax = pyplot().subplots(figsize=(6.4, 4.4), constrained_layout=True)
-    for (integrator, curve), colour in zip(curves.items(), ("C0", "C1", "C2", "C3")):
+    for (integrator, curve), colour in zip(curves.items(), ("C0", "C1", "C2", "C3", "C4")):
         t, _, e, _, chroma = np.array(curve).T
         ax.loglog(t, np.maximum(e, 1e-12), "o-", color=colour, label=integrator)
         ax.loglog(t, np.maximum(chroma, 1e-12), ":", color=colour, alpha=0.7)
@@ -185,6 +210,8 @@ def main() -> None:
     for integrator in (NEW, *STOCK):
         results[integrator] = convergence(description, integrator, args, reference, noise, mask)
         emit(results[integrator])
+    results[NEW + ADAPTIVE] = convergence(description, NEW, args, reference, noise, mask, adaptive=True)
+    emit(results[NEW + ADAPTIVE])
     if args.previous:
         previous = previous_convergence(args.previous, args, reference, noise, mask)
         results[previous["integrator"]] = previous
@@ -196,8 +223,12 @@ def main() -> None:
     summary = {"case": "summary", "budget_s": args.budget, "best_stock": best_stock,
                "mse_new": results[NEW]["mse_at_budget"], "mse_stock": results[best_stock]["mse_at_budget"],
                "mse_ratio_vs_stock": ratio, "chroma_share_new": results[NEW]["chroma_share_at_budget"]}
+    adaptive_mse = max(results[NEW + ADAPTIVE]["mse_at_budget"], 1e-30)
+    summary["mse_adaptive"] = adaptive_mse
+    summary["mse_ratio_adaptive_vs_stock"] = results[best_stock]["mse_at_budget"] / adaptive_mse
     if args.previous:
         summary["mse_ratio_vs_previous"] = previous["mse_at_budget"] / max(results[NEW]["mse_at_budget"], 1e-30)
+        summary["mse_ratio_adaptive_vs_previous"] = previous["mse_at_budget"] / adaptive_mse
         summary["chroma_share_previous"] = previous["chroma_share_at_budget"]
     emit(summary)
 
@@ -211,9 +242,17 @@ def main() -> None:
         print(f"  {integrator:12} {result['samples_per_s'] / 1e6:5.2f} M samples/s  first pass "
               f"{result['first_pass_s']:.2f} s  chroma {100 * result['chroma_share_at_budget']:.0f} % | {points}",
               file=sys.stderr)
-    print(f"equal-time MSE ratio at {args.budget:.0f} s, {best_stock} ÷ {NEW}: {ratio:.2f}×", file=sys.stderr)
+    print(f"equal-time MSE ratio at {args.budget:.0f} s, {best_stock} ÷ {NEW}: {ratio:.2f}×; "
+          f"÷ {NEW}{ADAPTIVE}: {summary['mse_ratio_adaptive_vs_stock']:.2f}×", file=sys.stderr)
     if args.previous:
-        print(f"equal-time MSE ratio, {NEW}@{args.previous} ÷ {NEW}: {summary['mse_ratio_vs_previous']:.2f}×",
+        print(f"equal-time MSE ratio, {NEW}@{args.previous} ÷ {NEW}: {summary['mse_ratio_vs_previous']:.2f}×; "
+              f"÷ {NEW}{ADAPTIVE}: {summary['mse_ratio_adaptive_vs_previous']:.2f}×", file=sys.stderr)
+    for name in (NEW, NEW + ADAPTIVE):
+        outside = results[name]["mse_outside_liquid_at_budget"] - reference_record["noise_mse_outside_liquid"]
+        shown = results[name]["display_mse_image_at_budget"] - reference_record["noise_display_mse_image"]
+        print(f"  {name}: MSE outside the liquid {outside:.2e}, of the displayed picture {shown:.2e} (sRGB; "
+              f"reference noise subtracted from both), spp "
+              f"{results[name]['spp_liquid']:.0f} in the liquid / {results[name]['spp_outside_liquid']:.0f} outside",
               file=sys.stderr)
 
 
