@@ -19,7 +19,7 @@ RUN = DRJIT_LIBLLVM_PATH="$$(cat $(LLVM_PATH_FILE))" $(VENV)/bin
 demo: setup
 	mkdir -p out
 	$(RUN)/scatterlab render juice --concentration 0.8 --storage-days 4 --width 400 --height 300 \
-		--spp 4096 --time-limit 110 --adaptive --out out/juice.png --overwrite --denoise
+		--spp 4096 --time-limit 110 --out out/juice.png --overwrite --denoise
 
 test: setup
 	tools/ensure-chromium.sh

@@ -5,8 +5,7 @@ box pixel filter (OIDN needs each pixel's noise to be its own) and ``out/juice.p
 image through Open Image Denoise. This script measures, over the liquid and over the whole image, the
 RMSE of (a) the raw image with the Gaussian filter (the demo before ``--denoise``), (b) the raw image
 with the box filter, (c) its preview with the guides of :mod:`scatterlab.render.preview`, and (d) the
-preview without guides, (e) the raw image as ``make demo`` makes it now (box filter, ``--adaptive``)
-and (f) its guided preview — each against a long reference with the same pixel filter, whose own noise
+preview without guides — each against a long reference with the same pixel filter, whose own noise
 (from its two independent halves) is subtracted.
 
     python benchmarks/demo_preview.py [--budget 110] [--reference-seconds 300] [--json]
@@ -34,7 +33,6 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
 
-    from scatterlab.render.adaptive import AdaptiveRenderer
     from scatterlab.render.backend import choose_variant
     from scatterlab.render.preview import denoise, guides
     from scatterlab.render.progressive import ProgressiveRenderer
@@ -57,18 +55,14 @@ def main() -> None:
                  (("liquid", liquid), ("image", whole))}
         demo_scene = scene()
         raw = ProgressiveRenderer(demo_scene, spp_per_pass=4, seed=0).run(time_limit_s=args.budget, progress=False)
-        images = {f"raw ({pixel_filter})": (raw.image, raw.spp)}
+        images = {f"raw ({pixel_filter})": raw.image}
         if pixel_filter == "box":
             albedo, normal = guides(demo_scene)
-            images["preview (guided)"] = (denoise(raw.image, albedo, normal), raw.spp)
-            images["preview (no guides)"] = (denoise(raw.image), raw.spp)
-            # the demo as make demo runs it now: --adaptive (the spp of its most-sampled tiles)
-            adaptive = AdaptiveRenderer(scene(), spp_per_pass=4, seed=0).run(time_limit_s=args.budget, progress=False)
-            images["raw (box, adaptive)"] = (adaptive.image, adaptive.spp)
-            images["preview (adaptive, guided)"] = (denoise(adaptive.image, albedo, normal), adaptive.spp)
-        for name, (image, spp) in images.items():
-            record[name] = {"spp": spp, **{f"rmse_{where}": _rmse(image, reference, m, noise[where])
-                                           for where, m in (("liquid", liquid), ("image", whole))}}
+            images["preview (guided)"] = denoise(raw.image, albedo, normal)
+            images["preview (no guides)"] = denoise(raw.image)
+        for name, image in images.items():
+            record[name] = {"spp": raw.spp, **{f"rmse_{where}": _rmse(image, reference, m, noise[where])
+                                               for where, m in (("liquid", liquid), ("image", whole))}}
         record[f"reference_noise_rmse_liquid ({pixel_filter})"] = float(np.sqrt(noise["liquid"]))
     if args.json:
         print(json.dumps(record))
@@ -76,7 +70,7 @@ def main() -> None:
           "references (their noise subtracted):", file=sys.stderr)
     for name, value in record.items():
         if isinstance(value, dict):
-            print(f"  {name:26} {value['spp']:5d} spp  liquid {value['rmse_liquid']:.4f}  image {value['rmse_image']:.4f}",
+            print(f"  {name:22} {value['spp']:5d} spp  liquid {value['rmse_liquid']:.4f}  image {value['rmse_image']:.4f}",
                   file=sys.stderr)
 
 

@@ -3,10 +3,10 @@
 Renders the default glass scene (juice, or whole milk with ``--liquid milk``) progressively with
 ``volpath_mnee`` (next-event estimation through the glass) and Mitsuba's stock ``volpathmis`` and
 ``volpath``, all in the same run — and, with ``--previous REV``, the ``volpath_mnee`` of an earlier
-commit, run from a git worktree of it; and ``volpath_mnee+adaptive``, the same integrator through
-``render.adaptive``'s renderer (``--adaptive``: the passes go where the image is noisy, with the MSE
-outside the liquid reported beside, where it gives samples up) — and records the mean squared error over the liquid region
-(pixels whose straight camera ray crosses the liquid) against a long reference rendered first. The
+commit, run from a git worktree of it — and records the mean squared error over the liquid region
+(pixels whose straight camera ray crosses the liquid) against a long reference rendered first — and,
+beside it, the MSE outside the liquid and that of the displayed picture (sRGB) over the whole image, so
+that a change which helps the liquid at the rest's expense shows. The
 reference's own noise is estimated from the difference of its two independent halves and subtracted,
 so the figures are MSEs against the converged image. Each MSE is split into luminance (the error of
 the RGB mean) and chroma (RGB minus its mean; the colour speckle): MSE = luma + chroma exactly. Also
@@ -39,7 +39,6 @@ from scatterlab.render.progressive import ProgressiveRenderer
 from scatterlab.render.scenes.liquid_glass import LiquidGlassScene, liquid_mask, load_scene
 
 NEW = "volpath_mnee"
-ADAPTIVE = "+adaptive"  # the same integrator through render.adaptive's renderer
 STOCK = ("volpathmis", "volpath")
 CHECKPOINTS = (2, 4, 8, 15, 30, 60, 120, 240)
 
@@ -83,14 +82,9 @@ def render_reference(description, args, mask) -> tuple[np.ndarray, float, dict]:
     return (halves[0] + halves[1]) / 2, noise, record
 
 
-def convergence(description, integrator: str, args, reference, noise, mask, *, adaptive: bool = False) -> dict:
+def convergence(description, integrator: str, args, reference, noise, mask) -> dict:
     scene = load_scene(description, width=args.width, height=args.height, integrator=integrator)
-    if adaptive:
-        from scatterlab.render.adaptive import AdaptiveRenderer  # not in the --previous commits' trees
-
-        renderer = AdaptiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=0)
-    else:
-        renderer = ProgressiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=0)
+    renderer = ProgressiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=0)
     start = time.perf_counter()
     renderer.render_pass()
     first_pass = time.perf_counter() - start
@@ -106,15 +100,11 @@ def convergence(description, integrator: str, args, reference, noise, mask, *, a
             curve.append((round(elapsed, 2), renderer.spp, *map(float, errors)))
             pending.pop(0)
     seconds = time.perf_counter() - start
-    spp_map = getattr(renderer, "spp_map", None)  # the --previous commits have no adaptive renderer
-    spp_map = np.full(mask.shape, renderer.spp) if spp_map is None else spp_map
-    return {"case": "convergence", "integrator": integrator + (ADAPTIVE if adaptive else ""),
-            "first_pass_s": first_pass, "steady_pass_s": steady_pass,
-            "samples_per_s": float(spp_map.sum()) / seconds, "mse_at_budget": curve[-1][2],
-            # the rest of the picture (table, backdrop, glass): what adaptive sampling gives up there
+    return {"case": "convergence", "integrator": integrator, "first_pass_s": first_pass, "steady_pass_s": steady_pass,
+            "samples_per_s": args.width * args.height * renderer.spp / seconds, "mse_at_budget": curve[-1][2],
+            # the rest of the picture (table, backdrop, glass) and the displayed picture as a whole
             "mse_outside_liquid_at_budget": mse(image, reference, ~mask),
             "display_mse_image_at_budget": display_mse(image, reference),
-            "spp_outside_liquid": float(spp_map[~mask].mean()), "spp_liquid": float(spp_map[mask].mean()),
             "chroma_share_at_budget": curve[-1][4] / max(curve[-1][2], 1e-30),
             "spp_at_budget": curve[-1][1], "curve_seconds_spp_mse_luma_chroma": curve}
 
@@ -160,7 +150,7 @@ def plot(curves: dict, path: str, title: str) -> None:
     from scatterlab.plotting import pyplot, save_figure
 
     fig, ax = pyplot().subplots(figsize=(6.4, 4.4), constrained_layout=True)
-    for (integrator, curve), colour in zip(curves.items(), ("C0", "C1", "C2", "C3", "C4")):
+    for (integrator, curve), colour in zip(curves.items(), ("C0", "C1", "C2", "C3")):
         t, _, e, _, chroma = np.array(curve).T
         ax.loglog(t, np.maximum(e, 1e-12), "o-", color=colour, label=integrator)
         ax.loglog(t, np.maximum(chroma, 1e-12), ":", color=colour, alpha=0.7)
@@ -210,8 +200,6 @@ def main() -> None:
     for integrator in (NEW, *STOCK):
         results[integrator] = convergence(description, integrator, args, reference, noise, mask)
         emit(results[integrator])
-    results[NEW + ADAPTIVE] = convergence(description, NEW, args, reference, noise, mask, adaptive=True)
-    emit(results[NEW + ADAPTIVE])
     if args.previous:
         previous = previous_convergence(args.previous, args, reference, noise, mask)
         results[previous["integrator"]] = previous
@@ -223,12 +211,8 @@ def main() -> None:
     summary = {"case": "summary", "budget_s": args.budget, "best_stock": best_stock,
                "mse_new": results[NEW]["mse_at_budget"], "mse_stock": results[best_stock]["mse_at_budget"],
                "mse_ratio_vs_stock": ratio, "chroma_share_new": results[NEW]["chroma_share_at_budget"]}
-    adaptive_mse = max(results[NEW + ADAPTIVE]["mse_at_budget"], 1e-30)
-    summary["mse_adaptive"] = adaptive_mse
-    summary["mse_ratio_adaptive_vs_stock"] = results[best_stock]["mse_at_budget"] / adaptive_mse
     if args.previous:
         summary["mse_ratio_vs_previous"] = previous["mse_at_budget"] / max(results[NEW]["mse_at_budget"], 1e-30)
-        summary["mse_ratio_adaptive_vs_previous"] = previous["mse_at_budget"] / adaptive_mse
         summary["chroma_share_previous"] = previous["chroma_share_at_budget"]
     emit(summary)
 
@@ -242,18 +226,16 @@ def main() -> None:
         print(f"  {integrator:12} {result['samples_per_s'] / 1e6:5.2f} M samples/s  first pass "
               f"{result['first_pass_s']:.2f} s  chroma {100 * result['chroma_share_at_budget']:.0f} % | {points}",
               file=sys.stderr)
-    print(f"equal-time MSE ratio at {args.budget:.0f} s, {best_stock} ÷ {NEW}: {ratio:.2f}×; "
-          f"÷ {NEW}{ADAPTIVE}: {summary['mse_ratio_adaptive_vs_stock']:.2f}×", file=sys.stderr)
+    print(f"equal-time MSE ratio at {args.budget:.0f} s, {best_stock} ÷ {NEW}: {ratio:.2f}×", file=sys.stderr)
     if args.previous:
-        print(f"equal-time MSE ratio, {NEW}@{args.previous} ÷ {NEW}: {summary['mse_ratio_vs_previous']:.2f}×; "
-              f"÷ {NEW}{ADAPTIVE}: {summary['mse_ratio_adaptive_vs_previous']:.2f}×", file=sys.stderr)
-    for name in (NEW, NEW + ADAPTIVE):
-        outside = results[name]["mse_outside_liquid_at_budget"] - reference_record["noise_mse_outside_liquid"]
-        shown = results[name]["display_mse_image_at_budget"] - reference_record["noise_display_mse_image"]
-        print(f"  {name}: MSE outside the liquid {outside:.2e}, of the displayed picture {shown:.2e} (sRGB; "
-              f"reference noise subtracted from both), spp "
-              f"{results[name]['spp_liquid']:.0f} in the liquid / {results[name]['spp_outside_liquid']:.0f} outside",
+        print(f"equal-time MSE ratio, {NEW}@{args.previous} ÷ {NEW}: {summary['mse_ratio_vs_previous']:.2f}×",
               file=sys.stderr)
+    print("reference noise subtracted, at the budget: MSE outside the liquid | of the displayed picture (sRGB):",
+          file=sys.stderr)
+    for integrator, result in results.items():
+        outside = result["mse_outside_liquid_at_budget"] - reference_record["noise_mse_outside_liquid"]
+        shown = result["display_mse_image_at_budget"] - reference_record["noise_display_mse_image"]
+        print(f"  {integrator:12} {outside:.2e} | {shown:.2e}", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -100,20 +100,13 @@ def grey_scenes(mi, grey_merl_file: str) -> dict:
                   "emitter": {"type": "area", "radiance": {"type": "rgb", "value": 6.0}}},
     })
     (block,) = _boxes(24, 32, (6, 18, 8, 24))
-    # the same cube through render.pixel_passes (the adaptive renderer's passes), all pixels listed
-    from scatterlab.render.pixel_passes import render_pixel_sums
-
-    listed = []
-    for k in range(PASSES):
-        sums = render_pixel_sums(cube, np.arange(32 * 24), spp=8, seed=5000 + k)
-        listed.append([(sums[..., :3] / sums[..., 3:])[block].mean(axis=0).tolist()])
     # the tabulated model: per channel in RGB, per wavelength (its field path) in spectral
     tabulated = sss_scene({"type": "bssrdf", "sigma_s": 300.0, "sigma_a": 30.0, "g": 0.0, "eta": 1.3,
                            "model": "tabulated"})
     # the forward dipole: it reads the viewing direction at the exit
     forward = sss_scene({"type": "bssrdf", "sigma_s": 600.0, "sigma_a": 6.0, "g": 0.6, "eta": 1.3, "model": "forward"})
     return {"spheres": _passes(mi, spheres, [left, right], spp=8, seed=0),
-            "cube": _passes(mi, cube, [block], spp=8, seed=0), "cube_pixel_passes": listed,
+            "cube": _passes(mi, cube, [block], spp=8, seed=0),
             "tabulated": _passes(mi, tabulated, [left], spp=8, seed=0),
             "forward": _passes(mi, forward, [left], spp=8, seed=0)}
 

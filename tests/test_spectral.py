@@ -73,14 +73,6 @@ def test_grey_scenes_render_alike_in_rgb_and_spectral(checks):
         assert np.all(z < Z_LIMIT), (key, np.round(z, 2), np.mean(rgb[key], axis=0), np.mean(spectral[key], axis=0))
 
 
-@pytest.mark.parametrize("variant", ["llvm_ad_rgb", "llvm_ad_spectral"])
-def test_passes_over_listed_pixels_agree_with_mi_render_in_both_variants(checks, variant):
-    """The adaptive renderer's passes (render.pixel_passes: camera rays, wavelengths and the RGB of spectra
-    made as Mitsuba's render makes them) on the medium cube behind glass, against mi.render's."""
-    z = _z(checks[variant]["cube_pixel_passes"], checks[variant]["cube"])
-    assert np.all(z < Z_LIMIT), np.round(z, 2)
-
-
 def test_volpath_mnee_agrees_with_volpathmis_on_the_spectral_juice_glass(checks):
     glass = checks["llvm_ad_spectral"]["juice_glass"]
     z = _z(glass["volpath_mnee"], glass["volpathmis"])

@@ -23,10 +23,7 @@ def render_and_write(scene: Any, args: argparse.Namespace, *, default_spp: int, 
         check_writable(preview_path(args.out), overwrite=args.overwrite)
     spp = args.spp if args.spp is not None or args.time_limit is not None else default_spp
     if renderer is None:
-        kind = ProgressiveRenderer
-        if getattr(args, "adaptive", False):
-            from scatterlab.render.adaptive import AdaptiveRenderer as kind
-        renderer = kind(scene, spp_per_pass=args.spp_per_pass, seed=args.seed)
+        renderer = ProgressiveRenderer(scene, spp_per_pass=args.spp_per_pass, seed=args.seed)
     try:
         result = renderer.run(spp=spp, time_limit_s=args.time_limit, progress=not args.quiet)
     except KeyboardInterrupt:
@@ -35,9 +32,8 @@ def render_and_write(scene: Any, args: argparse.Namespace, *, default_spp: int, 
     files = write_image_pair(args.out, result.image, overwrite=args.overwrite)
     state = "interrupted after" if result.interrupted else "rendered"
     how = label or f"{result.samples_per_second / 1e6:.2f} M samples/s"
-    spp = f"{result.spp} spp" if result.spp_map is None else \
-        f"{result.spp} spp in the noisiest tiles ({int(result.spp_map.min())} in the calmest, adaptive)"
-    print(f"{state} {spp} in {result.seconds:.1f} s ({how}); wrote {files[0]} and {files[1]}", file=sys.stderr)
+    print(f"{state} {result.spp} spp in {result.seconds:.1f} s ({how}); wrote {files[0]} and {files[1]}",
+          file=sys.stderr)
     if denoise:
         files = (*files, write_denoised_preview(scene, result.image, args))
     return result, files
@@ -65,8 +61,7 @@ def render_and_report(scene: Any, args: argparse.Namespace, summary: dict | None
         return 130
     result, files = rendered
     if args.json:
-        least = {} if result.spp_map is None else {"spp_min": int(result.spp_map.min())}
-        print_json({**(summary or {}), "spp": result.spp, **least, "seconds": result.seconds,
+        print_json({**(summary or {}), "spp": result.spp, "seconds": result.seconds,
                     "samples_per_second": result.samples_per_second, "interrupted": result.interrupted,
                     "files": [str(f) for f in files]})
     return 130 if result.interrupted else 0

@@ -64,7 +64,6 @@ def register(groups: argparse._SubParsersAction) -> None:
     any_scene.add_argument("--quiet", action="store_true", help="no progress bar")
     any_scene.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     _add_denoise_flag(any_scene)
-    _add_adaptive_flag(any_scene)
     any_scene.set_defaults(run=run_scene)
 
     juice_grid = commands.add_parser("juice-grid", help="contact sheet over concentrations × storage periods (Fig. 3)",
@@ -92,7 +91,6 @@ def _add_single_flags(parser: argparse.ArgumentParser) -> None:
                         help=f"volpath_mnee's roulette plays only once a path's weight is below W (default "
                              f"{RR_WEIGHT}: the juice ~1.3× lower error at equal time than 1, pbrt's rule)")
     _add_denoise_flag(parser)
-    _add_adaptive_flag(parser)
     parser.set_defaults(run=run_liquid)
 
 
@@ -100,12 +98,6 @@ def _add_denoise_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--denoise", action="store_true",
                         help="also write NAME.preview.png: the image through Open Image Denoise, guided by the "
                              "albedo and normal seen through the glass (a preview: compare and fit refuse it)")
-
-
-def _add_adaptive_flag(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--adaptive", action="store_true",
-                        help="spend the passes where the image is noisy (a pilot plans each tile's share; unbiased; "
-                             "--spp then counts the noisiest tiles' samples; docs/rendering-liquids.md)")
 
 
 def _add_grid_flags(parser: argparse.ArgumentParser) -> None:

@@ -22,25 +22,18 @@ from scatterlab.errors import ScatterLabError
 
 @dataclass(frozen=True)
 class RenderResult:
-    """A converging image (H, W, 3) in linear working-space RGB, float32; ``spp_map`` (H, W) holds each
-    pixel's sample count where they differ (adaptive sampling), else None (every pixel has ``spp``)."""
+    """A converging image (H, W, 3) in linear working-space RGB, float32."""
 
     image: np.ndarray
     spp: int
     seconds: float
     passes: int
     interrupted: bool
-    spp_map: np.ndarray | None = None
-
-    @property
-    def samples(self) -> int:
-        """Camera samples in all (the pixels' sample counts summed)."""
-        h, w = self.image.shape[:2]
-        return int(self.spp_map.sum()) if self.spp_map is not None else h * w * self.spp
 
     @property
     def samples_per_second(self) -> float:
-        return self.samples / self.seconds if self.seconds > 0 else 0.0
+        h, w = self.image.shape[:2]
+        return h * w * self.spp / self.seconds if self.seconds > 0 else 0.0
 
 
 class ProgressiveRenderer:
@@ -66,11 +59,6 @@ class ProgressiveRenderer:
     def image(self) -> np.ndarray | None:
         """A copy of the current mean (None before the first pass)."""
         return None if self._mean is None else self._mean.copy()
-
-    @property
-    def spp_map(self) -> np.ndarray | None:
-        """Each pixel's sample count where pixels differ in it (see :mod:`scatterlab.render.adaptive`)."""
-        return None
 
     def reset(self) -> None:
         """Forget the accumulated image (after a scene change)."""
@@ -125,8 +113,7 @@ class ProgressiveRenderer:
                         break
                     self._accumulate(image)
                     last_pass = time.perf_counter() - tick
-                    spp_map = self.spp_map
-                    bar.update(self.spp, time.perf_counter() - start, None if spp_map is None else int(spp_map.sum()))
+                    bar.update(self.spp, time.perf_counter() - start)
                 interrupted = stop.requested
         except KeyboardInterrupt:
             interrupted = True
@@ -134,8 +121,7 @@ class ProgressiveRenderer:
             bar.close()
         if self._mean is None:
             raise KeyboardInterrupt("interrupted before the first pass finished")
-        return RenderResult(self._mean.copy(), self.spp, time.perf_counter() - start, self.passes, interrupted,
-                            self.spp_map)
+        return RenderResult(self._mean.copy(), self.spp, time.perf_counter() - start, self.passes, interrupted)
 
 
 class StopRequest:
@@ -184,10 +170,10 @@ class _ProgressBar:
                          desc="rendering", bar_format="{desc}: {n_fmt}/{total_fmt} spp |{bar}| {elapsed}{postfix}"
                          if total else "{desc}: {n_fmt} spp {elapsed}{postfix}")
 
-    def update(self, spp: int, elapsed: float, samples: int | None = None) -> None:
+    def update(self, spp: int, elapsed: float) -> None:
         if self._bar is None:
             return
-        rate = (self._pixels * spp if samples is None else samples) / elapsed if elapsed > 0 else 0.0
+        rate = self._pixels * spp / elapsed if elapsed > 0 else 0.0
         remaining = []
         if self._bar.total:
             remaining.append((self._bar.total - spp) / spp * elapsed)

@@ -57,13 +57,7 @@ def escape_probability(sigma_s: Any, distance: Any) -> Any:
     (absorption is a weight), so the probability is the channel mean of exp(−σs d) (one-sample
     MIS over the channels, as in Miller et al. 2019's spectral tracking).
     """
-    return channel_mean(dr.exp(-sigma_s * distance))
-
-
-def channel_mean(spectrum: Any) -> Any:
-    """The mean over a spectrum's channels (wavelength samples). Not ``dr.mean``, which writes the array's
-    width into the kernel as a constant, so that every new number of lanes compiles the kernel anew."""
-    return dr.sum(spectrum) / len(spectrum)
+    return dr.mean(dr.exp(-sigma_s * distance))
 
 
 def transfer(dP: Any, dD: Any, D: Any, t: Any, n: Any) -> Any:

@@ -46,7 +46,7 @@ import mitsuba as mi
 from scatterlab.errors import ScatterLabError
 from scatterlab.render.integrators.properties import RR_WEIGHT, path_depths
 from scatterlab.render.integrators.roulette import play, survival
-from scatterlab.render.integrators.chains import (chain_event, channel_mean, direction_differential, escape_probability,
+from scatterlab.render.integrators.chains import (chain_event, direction_differential, escape_probability,
                                                    landing_jacobian, medium_coefficients, normal_differential,
                                                    seed_direction, solve_chain, straight_depth, transfer)
 
@@ -329,7 +329,7 @@ class VolpathMNEE(mi.SamplingIntegrator):
             hero *= factor
             ratios *= ratio
             p_path *= escape
-            beta = hero / channel_mean(ratios)
+            beta = hero / dr.mean(ratios)
             moved = active & ~scatter & chain & si.is_valid()
             dPa[moved] = transfer(dPa, dDa, ray.d, si.t, si.n)
             dPb[moved] = transfer(dPb, dDb, ray.d, si.t, si.n)
@@ -399,7 +399,7 @@ class VolpathMNEE(mi.SamplingIntegrator):
             ray[scatter | surface] = dr.select(scatter, mei.spawn_ray(phase_sample), si.spawn_ray(out))
             medium[surface & si.is_medium_transition()] = si.target_medium(out)
             medium0[starts] = medium
-            beta = hero / channel_mean(ratios)
+            beta = hero / dr.mean(ratios)
             active &= (scatter | surface) & (depth < self.max_depth) & dr.any(beta != 0.0) & dr.all(dr.isfinite(beta))
             # Roulette on the largest weight the path can still reach, max_c hero_c / ratio_c (≥ beta/3),
             # and never on a path that can still reach ≥ rr_weight: the MIS denominator mean(ratios) may
