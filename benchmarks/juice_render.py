@@ -63,8 +63,9 @@ def display_mse(image: np.ndarray, reference: np.ndarray) -> float:
     return float(np.mean((working_to_srgb(image) - working_to_srgb(reference)) ** 2))
 
 
-def render_reference(description, args, mask) -> tuple[np.ndarray, float, dict]:
-    """Two independent halves of a long volpath_mnee render: (mean, noise variance of the mean, record)."""
+def render_reference(description, args, mask) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Two independent halves of a long volpath_mnee render: (mean, the mean's noise, record). The noise holds the
+    MSE's over the liquid, its luma and chroma parts, outside the liquid, and of the displayed picture."""
     halves, spp = [], 0
     tick = time.perf_counter()
     for seed in (1_000_000, 2_000_000):
@@ -74,11 +75,11 @@ def render_reference(description, args, mask) -> tuple[np.ndarray, float, dict]:
         halves.append(result.image)
         spp += result.spp
     # each half has twice the mean's noise variance: E|h1 − h2|² = 4 var(mean)
-    noise = np.array([mse(halves[0], halves[1], mask), *mse_split(halves[0], halves[1], mask)]) / 4
+    noise = np.array([mse(halves[0], halves[1], mask), *mse_split(halves[0], halves[1], mask),
+                      mse(halves[0], halves[1], ~mask), display_mse(halves[0], halves[1])]) / 4
     record = {"case": "reference", "integrator": NEW, "spp": spp, "seconds": time.perf_counter() - tick,
-              "noise_mse": noise[0], "noise_luma_chroma": noise[1:].tolist(),
-              "noise_mse_outside_liquid": mse(halves[0], halves[1], ~mask) / 4,
-              "noise_display_mse_image": display_mse(halves[0], halves[1]) / 4}
+              "noise_mse": noise[0], "noise_luma_chroma": noise[1:3].tolist(),
+              "noise_mse_outside_liquid": noise[3], "noise_display_mse_image": noise[4]}
     return (halves[0] + halves[1]) / 2, noise, record
 
 
@@ -96,15 +97,16 @@ def convergence(description, integrator: str, args, reference, noise, mask) -> d
         image = renderer.render_pass()
         elapsed = time.perf_counter() - start
         if elapsed >= pending[0]:
-            errors = np.maximum(np.array([mse(image, reference, mask), *mse_split(image, reference, mask)]) - noise, 0)
+            liquid = np.array([mse(image, reference, mask), *mse_split(image, reference, mask)])
+            errors = np.maximum(liquid - noise[:3], 0)
             curve.append((round(elapsed, 2), renderer.spp, *map(float, errors)))
             pending.pop(0)
     seconds = time.perf_counter() - start
     return {"case": "convergence", "integrator": integrator, "first_pass_s": first_pass, "steady_pass_s": steady_pass,
             "samples_per_s": args.width * args.height * renderer.spp / seconds, "mse_at_budget": curve[-1][2],
-            # the rest of the picture (table, backdrop, glass) and the displayed picture as a whole
-            "mse_outside_liquid_at_budget": mse(image, reference, ~mask),
-            "display_mse_image_at_budget": display_mse(image, reference),
+            # the rest of the picture (table, backdrop, glass) and the displayed picture as a whole, noise subtracted
+            "mse_outside_liquid_at_budget": mse(image, reference, ~mask) - noise[3],
+            "display_mse_image_at_budget": display_mse(image, reference) - noise[4],
             "chroma_share_at_budget": curve[-1][4] / max(curve[-1][2], 1e-30),
             "spp_at_budget": curve[-1][1], "curve_seconds_spp_mse_luma_chroma": curve}
 
@@ -233,9 +235,8 @@ def main() -> None:
     print("reference noise subtracted, at the budget: MSE outside the liquid | of the displayed picture (sRGB):",
           file=sys.stderr)
     for integrator, result in results.items():
-        outside = result["mse_outside_liquid_at_budget"] - reference_record["noise_mse_outside_liquid"]
-        shown = result["display_mse_image_at_budget"] - reference_record["noise_display_mse_image"]
-        print(f"  {integrator:12} {outside:.2e} | {shown:.2e}", file=sys.stderr)
+        print(f"  {integrator:12} {result['mse_outside_liquid_at_budget']:.2e} | "
+              f"{result['display_mse_image_at_budget']:.2e}", file=sys.stderr)
 
 
 if __name__ == "__main__":
